@@ -4,6 +4,9 @@
 add_library(cubexr_tools STATIC
   cmd_attitude.cpp
   calibrate_camera.cpp
+  calibrate_force.cpp
+  cmd_camsim.cpp
+  cmd_fuse.cpp
   cmd_calibrate.cpp
   cmd_demo.cpp
   cmd_detect.cpp
@@ -20,7 +23,7 @@ add_library(cubexr_tools STATIC
 )
 target_include_directories(cubexr_tools PUBLIC ${CUBEXR_ROOT})
 target_link_libraries(cubexr_tools PUBLIC cubexr_protocol cubexr_fw_host cubexr_imu cubexr_imu_plot
-  cubexr_vision cubexr_sim_camera CLI11::CLI11
+  cubexr_vision cubexr_sim_camera cubexr_fusion cubexr_force CLI11::CLI11
   spdlog::spdlog JsonCpp::JsonCpp)
 target_compile_definitions(cubexr_tools PRIVATE CUBEXR_MANIFEST_DIR="${CUBEXR_ROOT}/manifest")
 cubexr_warnings(cubexr_tools)

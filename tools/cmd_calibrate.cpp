@@ -111,23 +111,9 @@ Samples read_input(const std::string& path) {
 
 // Streams from the device until the sensor's goal is reached, the time is up or Ctrl-C.
 Samples record_live(const CalibrateOptions& options, std::string& device_id) {
-  protocol::DeviceClientParams params;
-  params.device = options.device;
-  params.targets = discovery_targets("calibrate", options.targets, options.only_targets);
-  std::unique_ptr<protocol::DeviceClient> client;
-  try {
-    client = std::make_unique<protocol::DeviceClient>(params);
-  } catch (const std::exception& error) {
-    fail(4, error.what());
-  }
-  const protocol::ConnectResult result = client->connect(
-      std::chrono::milliseconds(static_cast<int64_t>(options.connect_timeout_s * 1000.0)));
-  if (result != protocol::ConnectResult::kConnected) {
-    const protocol::DeviceClientStats stats = client->stats();
-    client->stop();
-    if (result == protocol::ConnectResult::kRejected) fail(3, stats.problem);
-    fail(2, "device " + options.device + ": " + protocol::to_string(result));
-  }
+  std::unique_ptr<protocol::DeviceClient> client = connect_device(
+      "calibrate", options.device, options.targets, options.only_targets,
+      options.connect_timeout_s);
   // The file is named by the id the device reports (--device may be an endpoint).
   if (!client->stats().device.id.empty()) device_id = client->stats().device.id;
   client->start(protocol::StreamMode::kNormal);
@@ -414,6 +400,7 @@ void register_calibrate(CLI::App& app) {
   cmd->add_option("sensor", options->sensor, "gyro | mag | accel (or the subcommand camera)")
       ->check(CLI::IsMember({"gyro", "mag", "accel"}));
   register_calibrate_camera(*cmd);
+  register_calibrate_force(*cmd);
   cmd->add_option("--device", options->device, "Device id (or HOST:PORT) to stream from; names the file");
   cmd->add_option("--input", options->input, "A recording (CSV: t_s, gyr_*, acc_*, mag_*) instead of a live cube")
       ->check(CLI::ExistingFile);
@@ -432,9 +419,9 @@ void register_calibrate(CLI::App& app) {
   cmd->add_flag("--only-targets", options->only_targets, "Discover only at --target");
   cmd->add_option("--connect-timeout", options->connect_timeout_s, "Seconds to find and bind the device");
   cmd->callback([options, cmd] {
-    if (cmd->got_subcommand("camera")) return;
+    if (cmd->got_subcommand("camera") || cmd->got_subcommand("force")) return;
     if (options->sensor.empty()) {
-      std::cerr << "cubexr calibrate: name a sensor (gyro, mag, accel) or the subcommand camera\n";
+      std::cerr << "cubexr calibrate: name a sensor (gyro, mag, accel) or the subcommand camera or force\n";
       throw CLI::RuntimeError(4);
     }
     run_calibrate(*options);

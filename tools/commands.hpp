@@ -7,6 +7,7 @@
 // socket errors.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -16,6 +17,10 @@
 namespace CLI {
 class App;
 }  // namespace CLI
+
+namespace cubexr::protocol {
+class DeviceClient;
+}  // namespace cubexr::protocol
 
 namespace cubexr::tools {
 
@@ -64,6 +69,24 @@ void register_markers(CLI::App& app);
 // cubexr render --intrinsics CAM.yaml --cube MODEL.json --poses POSES.csv --out DIR ...
 void register_render(CLI::App& app);
 
+// cubexr calibrate force --device ID --weights-n 0,2,5,10 [--channel N|all] [--seconds-per-weight S]
+//                  [--out FILE.json] [--no-prompt] [--target HOST:PORT]... [--only-targets]
+//                  [--connect-timeout S]
+// cubexr calibrate force --input FILE.csv (force_n,channel,volts) (--device ID | --out FILE.json)
+//                  [--channel N|all] [--supply-v V] [--divider-ohm R]
+// Added to the `calibrate` command by register_calibrate (tools/calibrate_force.cpp).
+void register_calibrate_force(CLI::App& calibrate);
+
+// cubexr fuse --imu IMU.csv --camera CAM.csv --output OUT.csv [--mode eskf|seed]
+//             [--lever-arm X,Y,Z] [--stats]   (tools/cmd_fuse.cpp; OUT.csv has one row per IMU
+//             row, `nan` before the fusion is valid; --stats prints FusionStats JSON on stdout)
+void register_fuse(CLI::App& app);
+
+// cubexr camsim --reference BROAD.csv --out CAM.csv [--rate 30] [--latency-ms 40] [--rot-deg 0.7]
+//               [--pos-mm 2,8] [--drop 0.05] [--occlude 1.2,10|0] [--seed N] [--depth-axis X,Y,Z]
+//               [--latency-jitter-ms J]   (tools/cmd_camsim.cpp)
+void register_camsim(CLI::App& app);
+
 // Sends the default logger's output to stderr when it writes to stdout, so that stdout carries
 // only the command's data (tables, JSON lines). Keeps the logger's level.
 void keep_stdout_for_data();
@@ -73,6 +96,19 @@ void keep_stdout_for_data();
 protocol::DiscoveryTargets discovery_targets(const char* command,
                                              const std::vector<std::string>& targets,
                                              bool only_targets);
+
+// Finds and binds the cube `device` (id or HOST:PORT) for `command` and leaves it bound, not yet
+// streaming. Prints "cubexr <command>: <why>" on stderr and throws CLI::RuntimeError: 4 for
+// bad arguments, 3 when another host holds the cube, 2 when it is not found or not answering.
+std::unique_ptr<protocol::DeviceClient> connect_device(const char* command,
+                                                       const std::string& device,
+                                                       const std::vector<std::string>& targets,
+                                                       bool only_targets, double timeout_s);
+
+// "a,b,c" → exactly `count` finite numbers; else prints "cubexr <command>: <option> '<text>':
+// expected <expected>" and throws CLI::RuntimeError(4).
+std::vector<double> number_list(const char* command, const std::string& option,
+                                const std::string& text, size_t count, const char* expected);
 
 // CLI11 choices from a list of names.
 std::vector<std::string> choices(const std::vector<std::string_view>& names);

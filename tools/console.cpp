@@ -4,9 +4,13 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 
+#include "core/protocol/device_client.hpp"
 #include "core/protocol/endpoint.hpp"
 
 #include "tools/commands.hpp"
@@ -49,6 +53,56 @@ protocol::DiscoveryTargets discovery_targets(const char* command,
     result.extra.push_back(*endpoint);
   }
   return result;
+}
+
+std::unique_ptr<protocol::DeviceClient> connect_device(const char* command,
+                                                       const std::string& device,
+                                                       const std::vector<std::string>& targets,
+                                                       bool only_targets, double timeout_s) {
+  const auto fail = [command](int code, const std::string& message) {
+    std::cerr << "cubexr " << command << ": " << message << "\n";
+    throw CLI::RuntimeError(code);
+  };
+  protocol::DeviceClientParams params;
+  params.device = device;
+  params.targets = discovery_targets(command, targets, only_targets);
+  std::unique_ptr<protocol::DeviceClient> client;
+  try {
+    client = std::make_unique<protocol::DeviceClient>(params);
+  } catch (const std::exception& error) {
+    fail(4, error.what());
+  }
+  const protocol::ConnectResult result =
+      client->connect(std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000.0)));
+  if (result != protocol::ConnectResult::kConnected) {
+    const protocol::DeviceClientStats stats = client->stats();
+    client->stop();
+    if (result == protocol::ConnectResult::kRejected) fail(3, stats.problem);
+    fail(2, "device " + device + ": " + protocol::to_string(result));
+  }
+  return client;
+}
+
+std::vector<double> number_list(const char* command, const std::string& option,
+                                const std::string& text, size_t count, const char* expected) {
+  std::vector<double> values;
+  size_t start = 0;
+  bool ok = true;
+  while (ok && start <= text.size()) {
+    const size_t comma = std::min(text.find(',', start), text.size());
+    const std::string field = text.substr(start, comma - start);
+    char* end = nullptr;
+    const double v = std::strtod(field.c_str(), &end);
+    ok = !field.empty() && end == field.c_str() + field.size() && std::isfinite(v);
+    values.push_back(v);
+    start = comma + 1;
+  }
+  if (!ok || values.size() != count) {
+    std::cerr << "cubexr " << command << ": " << option << " '" << text << "': expected "
+              << expected << "\n";
+    throw CLI::RuntimeError(4);
+  }
+  return values;
 }
 
 std::vector<std::string> choices(const std::vector<std::string_view>& names) {

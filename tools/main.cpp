@@ -32,6 +32,8 @@ int main(int argc, char** argv) {
   cubexr::tools::register_view(app);
   cubexr::tools::register_markers(app);
   cubexr::tools::register_render(app);
+  cubexr::tools::register_fuse(app);
+  cubexr::tools::register_camsim(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

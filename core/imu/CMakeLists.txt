@@ -2,6 +2,7 @@
 add_library(cubexr_imu STATIC
   # shared I/O and metric
   imu_csv.cpp
+  csv_fields.cpp
   broad_metric.cpp
   # the project's own filter
   cubexr_filter.cpp

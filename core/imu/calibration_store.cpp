@@ -14,22 +14,32 @@
 
 namespace cubexr::imu {
 
-namespace {
-
-[[noreturn]] void fail(const std::string& source, const std::string& key,
-                       const std::string& expected) {
+void fail_calibration_key(const std::string& source, const std::string& key,
+                          const std::string& expected) {
   throw CalibrationFileError(source + ": key '" + key + "': expected " + expected);
 }
 
-void check_keys(const Json::Value& object, const std::string& source, const std::string& prefix,
-                const std::set<std::string>& allowed) {
+void check_calibration_keys(const Json::Value& object, const std::string& source,
+                            const std::string& prefix, const std::set<std::string>& allowed) {
   for (const std::string& name : object.getMemberNames()) {
     if (allowed.count(name) == 0) {
       std::string list;
       for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      fail(source, prefix + name, "one of: " + list + " (unknown key)");
+      fail_calibration_key(source, prefix + name, "one of: " + list + " (unknown key)");
     }
   }
+}
+
+namespace {
+
+[[noreturn]] void fail(const std::string& source, const std::string& key,
+                       const std::string& expected) {
+  fail_calibration_key(source, key, expected);
+}
+
+void check_keys(const Json::Value& object, const std::string& source, const std::string& prefix,
+                const std::set<std::string>& allowed) {
+  check_calibration_keys(object, source, prefix, allowed);
 }
 
 const Json::Value& require(const Json::Value& object, const char* name, const std::string& source,
@@ -106,6 +116,13 @@ std::string utc_now() {
   return text;
 }
 
+std::string compact_json(const Json::Value& value) {
+  Json::StreamWriterBuilder writer;
+  writer["indentation"] = "";
+  writer["precision"] = 17;
+  return Json::writeString(writer, value);
+}
+
 }  // namespace
 
 void ImuCalibration::apply(protocol::ImuSample& sample) const {
@@ -155,7 +172,8 @@ ImuCalibration parse_calibration(const std::string& json_text, const std::string
     throw CalibrationFileError(source + ": not valid JSON: " + errors);
   }
   if (!root.isObject()) fail(source, "(root)", "a JSON object");
-  check_keys(root, source, "", {"version", "device_id", "saved_utc", "gyro", "accel", "mag"});
+  check_keys(root, source, "",
+             {"version", "device_id", "saved_utc", "gyro", "accel", "mag", "force"});
   ImuCalibration cal;
   const Json::Value& version = require(root, "version", source, "version");
   if (!version.isInt() || version.asInt() != ImuCalibration::kVersion) {
@@ -226,6 +244,11 @@ ImuCalibration parse_calibration(const std::string& json_text, const std::string
       cal.mag_residual_uT = read_number(m["residual_uT"], source, "mag.residual_uT");
     }
   }
+  if (root.isMember("force")) {
+    const Json::Value& f = root["force"];
+    if (!f.isObject()) fail(source, "force", "an object");
+    cal.force_json = compact_json(f);
+  }
   return cal;
 }
 
@@ -257,6 +280,17 @@ std::string to_json(const ImuCalibration& cal) {
     m["alignment_R_I_M"] = matrix_json(cal.mag_alignment_R_I_M);
     m["field_norm_uT"] = cal.mag_field_norm_uT;
     m["residual_uT"] = cal.mag_residual_uT;
+  }
+  if (!cal.force_json.empty()) {
+    Json::CharReaderBuilder builder;
+    Json::CharReaderBuilder::strictMode(&builder.settings_);
+    Json::Value force;
+    std::string errors;
+    std::istringstream in(cal.force_json);
+    if (!Json::parseFromStream(builder, in, &force, &errors) || !force.isObject()) {
+      throw std::invalid_argument("calibration: the force section is not a JSON object: " + errors);
+    }
+    root["force"] = force;
   }
   Json::StreamWriterBuilder writer;
   writer["indentation"] = "  ";

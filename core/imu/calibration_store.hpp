@@ -6,21 +6,32 @@
 //   "gyro":  { "bias_rad_s": [x, y, z], "correction_matrix": [[...], [...], [...]] },
 //   "accel": { "bias_m_s2": [x, y, z], "correction_matrix": [[...], [...], [...]] },
 //   "mag":   { "hard_iron_uT": [x, y, z], "soft_iron": [[...]] (symmetric positive definite),
-//              "alignment_R_I_M": [[...]] (rotation), "field_norm_uT": 48.0, "residual_uT": 0.4 }
+//              "alignment_R_I_M": [[...]] (rotation), "field_norm_uT": 48.0, "residual_uT": 0.4 },
+//   "force": { ... }   (the FSR calibration, see below)
 // }
 // Every section is optional (a missing one leaves that sensor uncalibrated). Calibrated:
 //   gyr = G (raw - b_g),  acc = A (raw - b_a),  mag = R_I_M K_s (raw - m_h)   (seed eq. 2.10).
 // Unknown keys, wrong types, a non-invertible correction, a soft iron that is not SPD or an
 // alignment that is not a rotation are errors naming the file, the key and the expectation.
+//
+// The "force" section belongs to core/force (force_calibration_file.hpp), which depends on this
+// library and not the other way round: here it is only required to be a JSON object and is kept
+// verbatim, as compact JSON text, so that saving the IMU sections never loses it. Its keys are
+// checked by core/force when it is read.
 #pragma once
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 
 #include "core/protocol/samples.hpp"
+
+namespace Json {
+class Value;
+}
 
 namespace cubexr::imu {
 
@@ -50,6 +61,10 @@ struct ImuCalibration {
   double mag_field_norm_uT = 0.0;
   double mag_residual_uT = 0.0;
 
+  // The "force" object as compact JSON text (doubles at 17 digits, so they round-trip exactly);
+  // empty: no force section. Parsed and validated by core/force/force_calibration_file.hpp.
+  std::string force_json;
+
   Eigen::Vector3d apply_gyro(const Eigen::Vector3d& raw_rad_s) const {
     return has_gyro ? Eigen::Vector3d(gyro_correction * (raw_rad_s - gyro_bias_rad_s)) : raw_rad_s;
   }
@@ -66,6 +81,13 @@ struct ImuCalibration {
   void apply(protocol::ImuSample& sample) const;
 };
 
+// For the sections other modules own (core/force): the same errors as this file's —
+// CalibrationFileError("<source>: key '<key>': expected <expected>") — and the unknown-key check.
+[[noreturn]] void fail_calibration_key(const std::string& source, const std::string& key,
+                                       const std::string& expected);
+void check_calibration_keys(const Json::Value& object, const std::string& source,
+                            const std::string& prefix, const std::set<std::string>& allowed);
+
 // $XDG_DATA_HOME/cubexr/devices/<id>.json (XDG_DATA_HOME unset or empty: $HOME/.local/share).
 // Throws std::invalid_argument for an id that is not a plain file name ([A-Za-z0-9_.-], not
 // starting with '.') and std::runtime_error when neither variable is set.
@@ -76,6 +98,7 @@ ImuCalibration parse_calibration(const std::string& json_text, const std::string
 ImuCalibration load_calibration(const std::filesystem::path& path);
 // Writes atomically (temporary file + rename), creating the directories; sets saved_utc.
 void save_calibration(const std::filesystem::path& path, ImuCalibration& calibration);
+// Throws std::invalid_argument when force_json is not empty and not a JSON object.
 std::string to_json(const ImuCalibration& calibration);
 
 }  // namespace cubexr::imu

@@ -2,7 +2,8 @@
 //
 // Input columns are found by header name, so extra columns and any order are fine:
 // `t_s`, `gyr_x/y/z` (rad/s), `acc_x/y/z` (m/s², specific force), `mag_x/y/z` (µT) are required;
-// `ref_qw/qx/qy/qz` (q_E_I, ENU earth frame) and `movement` (0/1) are optional.
+// `ref_qw/qx/qy/qz` (q_E_I, ENU earth frame), `ref_px/py/pz` (m, the optical marker position in
+// ENU) and `movement` (0/1) are optional.
 #pragma once
 
 #include <Eigen/Core>
@@ -19,6 +20,8 @@ struct ImuCsvRow {
   Eigen::Vector3d mag_uT = Eigen::Vector3d::Zero();
   bool has_ref = false;  // false if the columns are absent or any component is NaN
   Eigen::Quaterniond ref_q_E_I = Eigen::Quaterniond::Identity();
+  bool has_ref_p = false;  // false if the columns are absent or any component is NaN
+  Eigen::Vector3d ref_p_E_m = Eigen::Vector3d::Zero();
   bool movement = false;  // false if the column is absent
 };
 

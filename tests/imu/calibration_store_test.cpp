@@ -171,5 +171,25 @@ TEST_F(CalibrationStoreTest, ApplyCorrectsSampleInPlace) {
   EXPECT_EQ(no_mag.mag_uT[0], 7.0);
 }
 
+// The "force" section belongs to core/force: the store only requires an object and keeps it.
+TEST_F(CalibrationStoreTest, ForceSectionPassesThroughUnchanged) {
+  const auto path = write("force.json", R"({"version": 1, "gyro": {"bias_rad_s": [0, 0, 0]},
+      "force": {"channels": [{"channel": 0, "k_ohm": 7012.345678901234, "exponent": 0.86}]}})");
+  ImuCalibration cal = load_calibration(path);
+  EXPECT_TRUE(cal.has_gyro);
+  EXPECT_NE(cal.force_json.find("7012.345678901234"), std::string::npos) << cal.force_json;
+  const std::string text = cal.force_json;
+  save_calibration(path, cal);
+  EXPECT_EQ(load_calibration(path).force_json, text);
+  // No force section: none written.
+  ImuCalibration none = example();
+  EXPECT_EQ(to_json(none).find("force"), std::string::npos);
+  // Not an object: an error naming the key; force_json that is not an object cannot be saved.
+  expect_error(write("force_array.json", R"({"version": 1, "force": [1, 2]})"), "force",
+               "an object");
+  none.force_json = "[1, 2]";
+  EXPECT_THROW(to_json(none), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace cubexr::imu

@@ -80,6 +80,39 @@ TEST_F(ImuCsvTest, BadFieldNamesLineAndColumn) {
   EXPECT_THROW(read_imu_csv("/nonexistent/file.csv"), std::runtime_error);
 }
 
+// ref_px/py/pz: optional, read independently of ref_q (BROAD has positions where the quaternion
+// is NaN), NaN in any component means no position.
+TEST_F(ImuCsvTest, ReadsOptionalReferencePosition) {
+  const auto rows = read_imu_csv(
+      write("t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,ref_qw,ref_qx,ref_qy,ref_qz,"
+            "ref_pz,ref_py,ref_px\n"
+            "0,0,0,0,0,0,9.8,20,0,-40,nan,nan,nan,nan,0.3,-0.2,0.1\n"
+            "1,0,0,0,0,0,9.8,20,0,-40,1,0,0,0,0.3,nan,0.1\n"));
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_FALSE(rows[0].has_ref);
+  EXPECT_TRUE(rows[0].has_ref_p);
+  EXPECT_EQ(rows[0].ref_p_E_m, Eigen::Vector3d(0.1, -0.2, 0.3));
+  EXPECT_TRUE(rows[1].has_ref);
+  EXPECT_FALSE(rows[1].has_ref_p);
+  // Only two of the three columns: no position at all (not an error: the columns are optional).
+  const auto partial =
+      read_imu_csv(write("t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,ref_px,ref_py\n"
+                         "0,0,0,0,0,0,9.8,20,0,-40,0.1,0.2\n"));
+  ASSERT_EQ(partial.size(), 1u);
+  EXPECT_FALSE(partial[0].has_ref_p);
+  // A malformed position field is named.
+  try {
+    read_imu_csv(
+        write("t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,ref_px,ref_py,ref_pz\n"
+              "0,0,0,0,0,0,9.8,20,0,-40,0.1,x,0.3\n"));
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(":2:"), std::string::npos) << what;
+    EXPECT_NE(what.find("ref_py"), std::string::npos) << what;
+  }
+}
+
 TEST_F(ImuCsvTest, WriteAttitudeRoundTrips) {
   const std::vector<double> t = {0.0, 0.0035};
   const std::vector<Eigen::Quaterniond> q = {
