@@ -31,3 +31,15 @@ cubexr_warnings(bench_vision_accuracy)
 add_executable(bench_vision_speed bench_vision_speed.cpp)
 target_link_libraries(bench_vision_speed PRIVATE cubexr_vision cubexr_sim_camera benchmark::benchmark)
 cubexr_warnings(bench_vision_speed)
+
+# --- fusion (issue 5) ---
+#   build/release/bench/bench_fusion_accuracy [BROAD_DIR] [--seeds N]  ESKF / seed / hold, markdown
+#   build/release/bench/bench_fusion_cost                              ns per IMU sample per mode
+add_executable(bench_fusion_accuracy bench_fusion_accuracy.cpp)
+target_link_libraries(bench_fusion_accuracy PRIVATE cubexr_fusion cubexr_sim)
+target_compile_definitions(bench_fusion_accuracy PRIVATE
+  CUBEXR_BROAD_DIR="${CUBEXR_ROOT}/../shared/data/broad")
+cubexr_warnings(bench_fusion_accuracy)
+add_executable(bench_fusion_cost bench_fusion_cost.cpp)
+target_link_libraries(bench_fusion_cost PRIVATE cubexr_fusion cubexr_sim benchmark::benchmark)
+cubexr_warnings(bench_fusion_cost)

@@ -163,9 +163,9 @@ UpdateOutcome apply_update(EskfState& x, EskfCovariance& P, const Eigen::Matrix<
   const Eigen::Matrix<double, kEskfDim, D> K = ldlt.solve(PHt.transpose()).transpose();
   const Eigen::Matrix<double, kEskfDim, 1> dx = K * r;
   if (!dx.allFinite()) return out;
-  // Joseph form: stays symmetric positive semi-definite under round-off.
-  const EskfCovariance IKH = EskfCovariance::Identity() - K * H;
-  P = IKH * P * IKH.transpose() + K * Rm * K.transpose();
+  // P − K S Kᵀ = P − K (P Hᵀ)ᵀ: the optimal-gain form, 28·28·D multiply-adds instead of the
+  // Joseph form's 2·28³ (a third of the filter's cost at 30 Hz); symmetrised against round-off.
+  P.noalias() -= K * PHt.transpose();
   P = 0.5 * (P + P.transpose()).eval();
   inject_error(x, P, dx);
   out.applied = true;

@@ -26,7 +26,7 @@
 // r = [Log(q_meas ⊗ q̂_W_M⁻¹) (in W), p_meas − p̂_W_M]; Jacobian blocks
 //   rotation: ∂/∂δθ = R,          ∂/∂δt_d = R ω,  ∂/∂δφ = R R_I_M
 //   position: ∂/∂δp = I, ∂/∂δθ = −R[l]×, ∂/∂δl = R, ∂/∂δt_d = v + R(ω × l)
-// Mahalanobis gate d² = rᵀ S⁻¹ r against χ²(6); Joseph-form covariance update; injection and
+// Mahalanobis gate d² = rᵀ S⁻¹ r against χ²(6); optimal-gain covariance update; injection and
 // the reset Jacobian G = diag(…, I − ½[δθ]×, …).
 #pragma once
 

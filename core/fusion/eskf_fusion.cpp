@@ -47,6 +47,7 @@ void EskfFusion::restart() {
   last_camera_exposure_ns_ = INT64_MIN;
   rest_detector_.reset();
   last_rest_update_ns_ = INT64_MIN;
+  covariance_pending_ = false;
   learnt_noise_.setZero();
   learnt_noise_spd_.setIdentity();
   learnt_noise_count_ = 0;
@@ -129,6 +130,7 @@ PoseMeasurement EskfFusion::measurement_of(const CameraPose& pose) const {
 
 void EskfFusion::initialise(const CameraPose& pose, const PoseMeasurement& z,
                             int64_t t_update_ns, bool keep_biases) {
+  flush_covariance();
   const EskfState previous = horizon_;
   const EskfCovariance previous_P = P_;
   horizon_ = EskfState{};
@@ -184,18 +186,37 @@ void EskfFusion::initialise(const CameraPose& pose, const PoseMeasurement& z,
   repropagate_now();
 }
 
+void EskfFusion::flush_covariance() {
+  if (!covariance_pending_) return;
+  covariance_pending_ = false;
+  if (!(covariance_dt_s_ > 0.0)) return;
+  ImuInterval mean;
+  mean.gyr_rad_s = covariance_sum_.gyr_rad_s / covariance_dt_s_;
+  mean.acc_m_s2 = covariance_sum_.acc_m_s2 / covariance_dt_s_;
+  propagate_covariance(P_, covariance_start_, mean, covariance_dt_s_, params_.noise,
+                       !setup_.lever_arm_known, params_.estimate_time_offset);
+}
+
 void EskfFusion::advance_horizon_to(int64_t t_ns) {
-  const bool lever = !setup_.lever_arm_known;
-  const bool offset = params_.estimate_time_offset;
   while (ring_size() > 0) {
     const ImuInterval& in = ring_at(0);
     const int64_t start = std::max(in.t0_ns, horizon_.t_ns);
     const int64_t end = std::min(in.t1_ns, t_ns);
     if (end > start) {
       const double dt_s = ns_to_seconds(end - start);
-      propagate_covariance(P_, horizon_, in, dt_s, params_.noise, lever, offset);
+      if (!covariance_pending_) {
+        covariance_pending_ = true;
+        covariance_start_ = horizon_;
+        covariance_sum_.gyr_rad_s.setZero();
+        covariance_sum_.acc_m_s2.setZero();
+        covariance_dt_s_ = 0.0;
+      }
+      covariance_sum_.gyr_rad_s += in.gyr_rad_s * dt_s;
+      covariance_sum_.acc_m_s2 += in.acc_m_s2 * dt_s;
+      covariance_dt_s_ += dt_s;
       propagate_nominal(horizon_, in, dt_s);
       horizon_.t_ns = end;
+      if (covariance_dt_s_ >= params_.covariance_period_s) flush_covariance();
       if (params_.rest_updates) rest_update(in, dt_s);
     }
     if (in.t1_ns > t_ns) break;  // the horizon is inside this interval
@@ -212,6 +233,7 @@ void EskfFusion::rest_update(const ImuInterval& in, double dt_s) {
   }
   last_rest_update_ns_ = horizon_.t_ns;
   horizon_corrected_ = true;
+  flush_covariance();
   zero_velocity_update();
   // Zero rate: the low-passed gyro reading is the bias.
   Eigen::Matrix<double, 3, kEskfDim> H = Eigen::Matrix<double, 3, kEskfDim>::Zero();
@@ -291,6 +313,7 @@ bool EskfFusion::add_camera(const CameraPose& pose) {
     return false;
   }
   advance_horizon_to(t_update_ns);
+  flush_covariance();
   const PoseResidual prior = pose_residual(horizon_, z, rate_at_horizon());
   const Matrix6d HPHt = prior.H * P_ * prior.H.transpose();
   UpdateOutcome outcome =

@@ -71,6 +71,10 @@ class EskfFusion : public PoseFusion {
     double adaptive_rotation_sigma_ceiling_rad = 0.2;
     double adaptive_position_sigma_ceiling_m = 0.1;
     int reinit_after_rejections = 8;
+    // The covariance is propagated over blocks of IMU intervals this long (the nominal state
+    // over every interval): the error dynamics change slowly next to 1 kHz, and a 28-state step
+    // costs ~2 µs. Every update first brings the covariance to the state's time.
+    double covariance_period_s = 0.004;
     // IMU history: how late a camera pose may arrive. The ring holds `history_capacity` intervals
     // (0.5 s at 4 kHz).
     double history_s = 0.5;
@@ -81,7 +85,7 @@ class EskfFusion : public PoseFusion {
     bool rest_updates = true;
     imu::RestDetector::Params rest;
     double rest_update_period_s = 0.05;
-    double rest_velocity_sigma_m_s = 0.01;
+    double rest_velocity_sigma_m_s = 0.003;
     double rest_rate_sigma_rad_s = 0.003;
     double rest_gate_chi2 = 16.3;  // χ²(3) at 0.999
   };
@@ -120,6 +124,7 @@ class EskfFusion : public PoseFusion {
   // Moves the horizon (state + covariance) forward to t_ns through the ring.
   void advance_horizon_to(int64_t t_ns);
   void rest_update(const ImuInterval& in, double dt_s);
+  void flush_covariance();  // the pending covariance block, to the horizon's time
   void zero_velocity_update();
   void repropagate_now();
   Eigen::Vector3d rate_at_horizon() const;  // bias-corrected angular rate at the horizon
@@ -148,7 +153,12 @@ class EskfFusion : public PoseFusion {
   imu::RestDetector rest_detector_;
 
   int64_t last_rest_update_ns_ = INT64_MIN;
-  bool horizon_corrected_ = false;  // an update since "now" was last propagated from it
+  bool horizon_corrected_ = false;
+  // The covariance block being accumulated: the state at its start and the dt-weighted sums.
+  bool covariance_pending_ = false;
+  EskfState covariance_start_;
+  ImuInterval covariance_sum_;
+  double covariance_dt_s_ = 0.0;  // an update since "now" was last propagated from it
 };
 
 }  // namespace cubexr::fusion
