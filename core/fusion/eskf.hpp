@@ -66,6 +66,9 @@ struct ImuInterval {
   int64_t t0_ns = 0, t1_ns = 0;
   Eigen::Vector3d gyr_rad_s = Eigen::Vector3d::Zero();
   Eigen::Vector3d acc_m_s2 = Eigen::Vector3d::Zero();
+  // A knock's excess acceleration in this interval, as the velocity increment it makes (m/s):
+  // the filter widens its velocity uncertainty by as much (eskf_fusion.hpp).
+  double knock_dv_m_s = 0.0;
 };
 
 struct EskfNoise {

@@ -26,8 +26,21 @@ void extrapolate(Quaterniond& q_W_I, Vector3d& p_W_I, const Vector3d& v_W_I, con
 
 }  // namespace
 
+imu::RestDetector::Params EskfFusion::still_params() {
+  imu::RestDetector::Params p;
+  p.filter_tau_s = 0.1;
+  p.gyro_std_max_rad_s = 0.02;
+  p.gyro_mean_max_rad_s = 0.02;  // bias-corrected: a slow turn is not still
+  p.gyro_jump_max_rad_s = 0.1;
+  p.acc_std_max_m_s2 = 1e9;  // the accelerometer plays no part
+  p.acc_jump_max_m_s2 = 1e9;
+  p.acc_norm_tolerance_m_s2 = 1e9;
+  p.min_duration_s = 0.25;
+  return p;
+}
+
 EskfFusion::EskfFusion(const FusionSetup& setup, const Params& params)
-    : setup_(setup), params_(params), rest_detector_(params.rest) {
+    : setup_(setup), params_(params), rest_detector_(params.rest), still_detector_(params.still) {
   if (params_.history_capacity < 2) throw std::invalid_argument("eskf: history_capacity < 2");
   if (!(params_.history_s > 0.0)) throw std::invalid_argument("eskf: history_s must be > 0");
   ring_.resize(static_cast<size_t>(params_.history_capacity));
@@ -46,6 +59,7 @@ void EskfFusion::restart() {
   consecutive_rejections_ = 0;
   last_camera_exposure_ns_ = INT64_MIN;
   rest_detector_.reset();
+  still_detector_.reset();
   last_rest_update_ns_ = INT64_MIN;
   covariance_pending_ = false;
   learnt_noise_.setZero();
@@ -80,16 +94,26 @@ bool EskfFusion::add_imu(const ImuSample& s) {
     restart();
     has_last_sample_ = false;
   }
-  if (has_last_sample_) {
+  if (!has_last_sample_) {
+    knock_lowpass_m_s2_ = s.acc_m_s2;
+  } else {
     ImuInterval in;
     in.t0_ns = last_sample_.t_ns;
     in.t1_ns = s.t_ns;
     in.gyr_rad_s = 0.5 * (last_sample_.gyr_rad_s + s.gyr_rad_s);
     in.acc_m_s2 = 0.5 * (last_sample_.acc_m_s2 + s.acc_m_s2);
+    const double dt_s = ns_to_seconds(in.t1_ns - in.t0_ns);
+    knock_lowpass_m_s2_ += std::min(1.0, dt_s / params_.knock_lowpass_tau_s) *
+                           (s.acc_m_s2 - knock_lowpass_m_s2_);
+    const double excess_m_s2 = (in.acc_m_s2 - knock_lowpass_m_s2_).norm();
+    if (excess_m_s2 > params_.knock_threshold_m_s2) {
+      in.knock_dv_m_s = excess_m_s2 * dt_s;
+      ++stats_.knocks;
+    }
     ring_push(in);
     if (initialised_) {
-      const double dt_s = ns_to_seconds(in.t1_ns - std::max(in.t0_ns, now_.t_ns));
-      if (dt_s > 0.0) propagate_nominal(now_, in, dt_s);
+      const double dt_now_s = ns_to_seconds(in.t1_ns - std::max(in.t0_ns, now_.t_ns));
+      if (dt_now_s > 0.0) propagate_nominal(now_, in, dt_now_s);
       now_.t_ns = in.t1_ns;
     }
     // Keep at most history_s waiting: a late pose older than that is rejected anyway.
@@ -217,6 +241,13 @@ void EskfFusion::advance_horizon_to(int64_t t_ns) {
       propagate_nominal(horizon_, in, dt_s);
       horizon_.t_ns = end;
       if (covariance_dt_s_ >= params_.covariance_period_s) flush_covariance();
+      if (in.knock_dv_m_s > 0.0) {
+        flush_covariance();
+        // The part of the interval passed now (the horizon may stop inside it).
+        const double dv =
+            in.knock_dv_m_s * std::min(1.0, dt_s / ns_to_seconds(in.t1_ns - in.t0_ns));
+        P_.block<3, 3>(I::kV, I::kV).diagonal().array() += dv * dv;
+      }
       if (params_.rest_updates) rest_update(in, dt_s);
     }
     if (in.t1_ns > t_ns) break;  // the horizon is inside this interval
@@ -226,7 +257,11 @@ void EskfFusion::advance_horizon_to(int64_t t_ns) {
 }
 
 void EskfFusion::rest_update(const ImuInterval& in, double dt_s) {
-  if (!rest_detector_.update(in.gyr_rad_s, in.acc_m_s2, dt_s)) return;
+  const bool rest = rest_detector_.update(in.gyr_rad_s, in.acc_m_s2, dt_s);
+  const bool still = params_.still_updates &&
+                     still_detector_.update(corrected_rate(horizon_, in.gyr_rad_s), in.acc_m_s2,
+                                            dt_s);
+  if (!rest && !still) return;
   if (last_rest_update_ns_ != INT64_MIN &&
       ns_to_seconds(horizon_.t_ns - last_rest_update_ns_) < params_.rest_update_period_s) {
     return;
@@ -235,6 +270,7 @@ void EskfFusion::rest_update(const ImuInterval& in, double dt_s) {
   horizon_corrected_ = true;
   flush_covariance();
   zero_velocity_update();
+  if (!rest) return;  // still: the gyro is quiet but the accelerometer is not (knocks)
   // Zero rate: the low-passed gyro reading is the bias.
   Eigen::Matrix<double, 3, kEskfDim> H = Eigen::Matrix<double, 3, kEskfDim>::Zero();
   H.block<3, 3>(0, I::kBg) = Matrix3d::Identity();

@@ -88,7 +88,24 @@ class EskfFusion : public PoseFusion {
     double rest_velocity_sigma_m_s = 0.003;
     double rest_rate_sigma_rad_s = 0.003;
     double rest_gate_chi2 = 16.3;  // χ²(3) at 0.999
+    // Knocks: a sample whose acceleration departs from its 50 ms low-pass by more than this
+    // (5 g: beyond a hand's motion) is a tap or a drop on the table, sampled too coarsely (and
+    // often clipped) for its velocity increment to be trusted: the velocity uncertainty is
+    // widened by that increment, so the next camera pose — or a zero-velocity update once the
+    // gyro is quiet — resets the velocity instead of being gated. (Integrating the low-pass in
+    // its place instead was tried: worse on BROAD's tapping trial, the taps do move the body.)
+    double knock_threshold_m_s2 = 50.0;
+    double knock_lowpass_tau_s = 0.05;
+    // Still: a quiet bias-corrected gyro alone (the accelerometer ignored, so knocks do not break
+    // it) also gives zero-velocity updates — a cube lying on a tapped table, or held still while
+    // occluded. Gated like the rest updates, so a filter that knows the cube moves (a translation
+    // without rotation) is not stopped.
+    bool still_updates = true;
+    imu::RestDetector::Params still = still_params();
   };
+
+  // The still detector's defaults (see Params::still).
+  static imu::RestDetector::Params still_params();
 
   explicit EskfFusion(const FusionSetup& setup) : EskfFusion(setup, Params{}) {}
   EskfFusion(const FusionSetup& setup, const Params& params);
@@ -124,7 +141,8 @@ class EskfFusion : public PoseFusion {
   // Moves the horizon (state + covariance) forward to t_ns through the ring.
   void advance_horizon_to(int64_t t_ns);
   void rest_update(const ImuInterval& in, double dt_s);
-  void flush_covariance();  // the pending covariance block, to the horizon's time
+  void flush_covariance();
+  // the pending covariance block, to the horizon's time
   void zero_velocity_update();
   void repropagate_now();
   Eigen::Vector3d rate_at_horizon() const;  // bias-corrected angular rate at the horizon
@@ -151,6 +169,8 @@ class EskfFusion : public PoseFusion {
   int learnt_noise_count_ = 0;
 
   imu::RestDetector rest_detector_;
+  imu::RestDetector still_detector_;
+  Eigen::Vector3d knock_lowpass_m_s2_ = Eigen::Vector3d::Zero();  // of the incoming samples
 
   int64_t last_rest_update_ns_ = INT64_MIN;
   bool horizon_corrected_ = false;

@@ -69,6 +69,7 @@ struct FusionStats {
   uint64_t camera_position_resets = 0;   // orientation agreed, position did not: the inertial
                                          // position was re-anchored to the camera (shocks)
   uint64_t reinitialisations = 0;        // restarted from the camera (initialisation included)
+  uint64_t knocks = 0;                   // IMU samples taken for knocks (ESKF, eskf_fusion.hpp)
   uint64_t clock_jumps = 0;              // IMU gaps above the limit: state restarted
 };
 

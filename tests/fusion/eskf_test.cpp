@@ -236,6 +236,49 @@ TEST(EskfFusion, StaysStillThroughAnOcclusionAtRest) {
   EXPECT_LT(worst, 0.005);
 }
 
+// Passes everything to the ESKF, adding a knock (a ±`peak` spike over three samples, as a tap
+// on the table reads) to the accelerometer at `at_s`.
+class KnockInjector final : public PoseFusion {
+ public:
+  KnockInjector(EskfFusion& inner, double at_s, double peak_m_s2)
+      : inner_(inner), at_ns_(seconds_to_ns(at_s)), peak_(peak_m_s2) {}
+  std::string_view name() const override { return "knock"; }
+  bool add_imu(const ImuSample& s) override {
+    ImuSample k = s;
+    const int64_t d = s.t_ns - at_ns_;
+    if (d >= 0 && d < 3'000'000) k.acc_m_s2.z() += d < 2'000'000 ? peak_ : -peak_;
+    return inner_.add_imu(k);
+  }
+  bool add_camera(const CameraPose& c) override { return inner_.add_camera(c); }
+  FusedPose pose() const override { return inner_.pose(); }
+  FusedPose predict(int64_t t) const override { return inner_.predict(t); }
+  FusionStats stats() const override { return inner_.stats(); }
+  void reset() override { inner_.reset(); }
+
+ private:
+  EskfFusion& inner_;
+  int64_t at_ns_;
+  double peak_;
+};
+
+TEST(EskfFusion, AKnockDuringAnOcclusionAtRestDoesNotSpoilThePosition) {
+  Scenario sc = realistic();
+  sc.still = true;
+  sc.duration_s = 10.0;
+  sc.occlusion_start_s = 6.0;
+  sc.occlusion_end_s = 10.0;
+  EskfFusion eskf(known_setup());
+  // +100 m/s² for 2 ms, −100 for 1 ms: integrated as sampled, 0.1 m/s of false velocity (30 cm
+  // in the 3 s left) unless the filter stops trusting it.
+  KnockInjector f(eskf, 6.5, 100.0);
+  double worst = 0.0;
+  run_scenario(f, sc, [&](const Step& s) {
+    if (s.t_s > 8.0) worst = std::max(worst, (f.pose().p_W_M - s.p_W_M).norm());
+  });
+  EXPECT_GT(f.stats().knocks, 0u);
+  EXPECT_LT(worst, 0.02);
+}
+
 TEST(EskfFusion, GatesAFlippedPoseAndReinitialisesAfterPersistentDisagreement) {
   EskfFusion f(known_setup());
   Scenario sc = realistic();
