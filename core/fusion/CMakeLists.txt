@@ -10,6 +10,7 @@ add_library(cubexr_fusion STATIC
   offline_fusion.cpp
   fusion_metrics.cpp
   camera_stream_sim.cpp
+  world_alignment.cpp
 )
 target_include_directories(cubexr_fusion PUBLIC ${CUBEXR_ROOT})
 target_link_libraries(cubexr_fusion PUBLIC cubexr_imu Eigen3::Eigen)

@@ -17,6 +17,13 @@ namespace {
 
 bool finite(const Vector3d& v) { return v.allFinite(); }
 
+// Host times are steady-clock nanoseconds, far from the int64 limits; a time near them (an
+// unset INT64_MIN, a corrupted stamp) would overflow the differences taken below.
+bool plausible_time(int64_t t_ns) {
+  constexpr int64_t kLimit = INT64_MAX / 4;
+  return t_ns > -kLimit && t_ns < kLimit;
+}
+
 // The pose extrapolated `dt_s` ahead with constant rates (angular rate w_I in I).
 void extrapolate(Quaterniond& q_W_I, Vector3d& p_W_I, const Vector3d& v_W_I, const Vector3d& w_I,
                  double dt_s) {
@@ -82,7 +89,8 @@ void EskfFusion::ring_push(const ImuInterval& in) {
 
 bool EskfFusion::add_imu(const ImuSample& s) {
   ++stats_.imu_samples;
-  if (!finite(s.gyr_rad_s) || !finite(s.acc_m_s2) || (has_last_sample_ && s.t_ns <= last_sample_.t_ns)) {
+  if (!finite(s.gyr_rad_s) || !finite(s.acc_m_s2) || !plausible_time(s.t_ns) ||
+      (has_last_sample_ && s.t_ns <= last_sample_.t_ns)) {
     ++stats_.imu_rejected;
     return false;
   }
@@ -311,7 +319,7 @@ Vector3d EskfFusion::rate_at_horizon() const {
 bool EskfFusion::add_camera(const CameraPose& pose) {
   ++stats_.camera_poses;
   const double qn = pose.q_W_M.coeffs().norm();
-  if (!pose.p_W_M.allFinite() || !pose.q_W_M.coeffs().allFinite() || std::abs(qn - 1.0) > 1e-3 ||
+  if (!plausible_time(pose.t_exposure_ns) || !pose.p_W_M.allFinite() || !pose.q_W_M.coeffs().allFinite() || std::abs(qn - 1.0) > 1e-3 ||
       (pose.has_covariance &&
        (!pose.covariance.allFinite() ||
         Eigen::LDLT<Matrix6d>(0.5 * (pose.covariance + pose.covariance.transpose())).info() !=
@@ -446,7 +454,8 @@ FusedPose EskfFusion::pose() const {
 FusedPose EskfFusion::predict(int64_t t_ns) const {
   FusedPose out = pose();
   if (!out.valid) return out;
-  const double dt_s = ns_to_seconds(t_ns - out.t_ns);
+  // In double: a caller's far-off time must not overflow the int64 difference.
+  const double dt_s = ns_to_seconds(t_ns) - ns_to_seconds(out.t_ns);
   const Vector3d w_W = out.q_W_M * out.w_M_rad_s;
   out.q_W_M = (quaternion_exp(w_W * dt_s) * out.q_W_M).normalized();
   out.p_W_M += out.v_W_M * dt_s;

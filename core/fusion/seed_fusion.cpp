@@ -277,7 +277,8 @@ FusedPose SeedFusion::predict(int64_t t_ns) const {
     out.t_ns = t_ns;
     return out;
   }
-  const double dt_s = ns_to_seconds(t_ns - out.t_ns);
+  // In double: a caller's far-off time must not overflow the int64 difference.
+  const double dt_s = ns_to_seconds(t_ns) - ns_to_seconds(out.t_ns);
   // Constant angular velocity (in M, so applied on the right) and constant linear velocity.
   out.q_W_M = (out.q_W_M * rotation_vector_to_quaternion(out.w_M_rad_s * dt_s)).normalized();
   out.p_W_M += out.v_W_M * dt_s;

@@ -1,0 +1,64 @@
+#include "core/tracker/pose_snapshot.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cubexr::tracker {
+
+const char* to_string(TrackingState state) {
+  switch (state) {
+    case TrackingState::kSearching:
+      return "searching";
+    case TrackingState::kTracking:
+      return "tracking";
+    case TrackingState::kInertialOnly:
+      return "inertial_only";
+    case TrackingState::kLost:
+      return "lost";
+  }
+  return "unknown";
+}
+
+Eigen::Isometry3d PoseSnapshot::T_W_B() const {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = q_W_B_quat().normalized().toRotationMatrix();
+  t.translation() = p_W_B_vec();
+  return t;
+}
+
+Eigen::Isometry3d PoseSnapshot::T_C_W() const {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::Quaterniond(q_C_W[0], q_C_W[1], q_C_W[2], q_C_W[3]).normalized().toRotationMatrix();
+  t.translation() = Eigen::Vector3d(p_C_W[0], p_C_W[1], p_C_W[2]);
+  return t;
+}
+
+void PoseSnapshot::set_q_W_B(const Eigen::Quaterniond& q) { q_W_B = {q.w(), q.x(), q.y(), q.z()}; }
+void PoseSnapshot::set_p_W_B(const Eigen::Vector3d& p) { p_W_B = {p.x(), p.y(), p.z()}; }
+void PoseSnapshot::set_v_W_B(const Eigen::Vector3d& v) { v_W_B = {v.x(), v.y(), v.z()}; }
+void PoseSnapshot::set_w_B(const Eigen::Vector3d& w) { w_B = {w.x(), w.y(), w.z()}; }
+
+void PoseSnapshot::set_T_C_W(const Eigen::Isometry3d& T) {
+  const Eigen::Quaterniond q(T.rotation());
+  q_C_W = {q.w(), q.x(), q.y(), q.z()};
+  p_C_W = {T.translation().x(), T.translation().y(), T.translation().z()};
+}
+
+PoseSnapshot predict(const PoseSnapshot& snapshot, int64_t t_ns, double max_horizon_s) {
+  PoseSnapshot out = snapshot;
+  out.t_ns = t_ns;
+  const double horizon = std::max(0.0, max_horizon_s);
+  const double dt = std::clamp(static_cast<double>(t_ns - snapshot.t_ns) * 1e-9, -horizon, horizon);
+  if (snapshot.orientation_valid) {
+    const Eigen::Vector3d rot = snapshot.w_B_vec() * dt;
+    const double angle = rot.norm();
+    if (angle > 0.0) {
+      const Eigen::Quaterniond dq(Eigen::AngleAxisd(angle, rot / angle));
+      out.set_q_W_B((snapshot.q_W_B_quat() * dq).normalized());
+    }
+  }
+  if (snapshot.position_valid) out.set_p_W_B(snapshot.p_W_B_vec() + snapshot.v_W_B_vec() * dt);
+  return out;
+}
+
+}  // namespace cubexr::tracker

@@ -1,0 +1,92 @@
+// What the tracker publishes after every IMU batch: the cube's pose in the tracking world W, its
+// velocities, how much to trust them, the grip, and the world's placement in the camera frame.
+// Trivially copyable (plain arrays, no Eigen members) so it can travel through a SeqlockSlot and
+// be read by the OpenXR layer at any rate without locks or allocation.
+//
+// Flags, as the OpenXR layer maps them (XrSpaceLocationFlags):
+//   orientation_valid / _tracked  while the IMU streams. Before the first camera fix (and without
+//                                 a camera) the orientation comes from an IMU-only attitude
+//                                 filter: gravity is right, the heading arbitrary
+//                                 (heading_from_camera false).
+//   position_valid                from the first camera fix on, until inertial-only has lasted
+//                                 the configured limit (2 s).
+//   position_tracked              only with a recent camera pose (state tracking).
+//   lost                          every flag false.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
+#include <type_traits>
+
+namespace cubexr::tracker {
+
+enum class TrackingState : uint8_t {
+  kSearching,     // no camera fix yet, or inertial-only for longer than the limit
+  kTracking,      // a camera pose within the tracking timeout
+  kInertialOnly,  // occluded: the position is dead-reckoned from the IMU
+  kLost,          // the device is gone (link lost) or the tracker is stopped
+};
+const char* to_string(TrackingState state);
+
+struct PoseSnapshot {
+  uint64_t sequence = 0;  // 1, 2, 3, ... per publication; 0: nothing published yet
+  int64_t t_ns = 0;       // host time the pose is for (the newest IMU sample)
+  TrackingState state = TrackingState::kSearching;
+  bool orientation_valid = false;
+  bool orientation_tracked = false;
+  bool position_valid = false;
+  bool position_tracked = false;
+  // The orientation's heading is W's (from the camera). False: IMU-only, heading arbitrary.
+  bool heading_from_camera = false;
+  // T_C_W is known (the world was aligned from gravity while the camera saw the cube at rest).
+  bool world_aligned = false;
+
+  // The cube body B in W. Quaternions are stored w, x, y, z (CONVENTIONS.md, on the wire).
+  std::array<double, 4> q_W_B{1.0, 0.0, 0.0, 0.0};
+  std::array<double, 3> p_W_B{0.0, 0.0, 0.0};
+  std::array<double, 3> v_W_B{0.0, 0.0, 0.0};  // m/s, in W
+  std::array<double, 3> w_B{0.0, 0.0, 0.0};    // rad/s, in B
+  // 1-sigma, largest axis (0 when the source has no covariance: the IMU-only orientation).
+  double position_sigma_m = 0.0;
+  double orientation_sigma_rad = 0.0;
+  // Exposure time of the last camera pose the estimate used; INT64_MIN if none.
+  int64_t last_camera_exposure_ns = INT64_MIN;
+
+  // W in the camera frame C (identity until world_aligned): T_C_W maps W points into C. The
+  // OpenXR layer places W in its space with T_S_W = T_S_C * T_C_W.
+  std::array<double, 4> q_C_W{1.0, 0.0, 0.0, 0.0};
+  std::array<double, 3> p_C_W{0.0, 0.0, 0.0};
+
+  // The grip (core/force/grip_force.hpp).
+  double squeeze = 0.0;            // 0..1
+  double force_above_click = 0.0;  // 0..1, 0 while not clicked
+  bool click = false;
+  bool force_stale = true;  // some channel silent (or never reported)
+  std::array<double, 3> channel_force_n{0.0, 0.0, 0.0};
+  double grip_force_n = 0.0;
+  int64_t force_time_ns = 0;  // host time the grip values are for
+
+  Eigen::Quaterniond q_W_B_quat() const { return {q_W_B[0], q_W_B[1], q_W_B[2], q_W_B[3]}; }
+  Eigen::Vector3d p_W_B_vec() const { return {p_W_B[0], p_W_B[1], p_W_B[2]}; }
+  Eigen::Vector3d v_W_B_vec() const { return {v_W_B[0], v_W_B[1], v_W_B[2]}; }
+  Eigen::Vector3d w_B_vec() const { return {w_B[0], w_B[1], w_B[2]}; }
+  Eigen::Isometry3d T_W_B() const;
+  Eigen::Isometry3d T_C_W() const;
+  void set_q_W_B(const Eigen::Quaterniond& q);
+  void set_p_W_B(const Eigen::Vector3d& p);
+  void set_v_W_B(const Eigen::Vector3d& v);
+  void set_w_B(const Eigen::Vector3d& w);
+  void set_T_C_W(const Eigen::Isometry3d& T_C_W);
+};
+static_assert(std::is_trivially_copyable_v<PoseSnapshot>);
+
+// The snapshot extrapolated to t_ns with constant velocities: q(t) = q ⊗ exp(w_B Δt) (the body
+// rate turns B about its own axes), p(t) = p + v Δt; t_ns becomes the requested time, flags and
+// sigmas are kept. |Δt| is clamped to max_horizon_s: beyond a tenth of a second a hand's motion
+// is no longer a constant velocity, and a stale snapshot must not fly away. The position is
+// left alone while it is not valid.
+PoseSnapshot predict(const PoseSnapshot& snapshot, int64_t t_ns, double max_horizon_s = 0.1);
+
+}  // namespace cubexr::tracker

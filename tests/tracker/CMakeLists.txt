@@ -1,0 +1,12 @@
+# tests/tracker — the seqlock slot, pose snapshots, the world alignment, the tracker (injected
+# samples in lock step, the synthetic camera), and the tracker over loopback UDP.
+cubexr_add_test(cubexr_tracker_test
+  SOURCES seqlock_test.cpp pose_snapshot_test.cpp world_alignment_test.cpp tracker_test.cpp
+  LIBS cubexr_tracker cubexr_sim_camera LABELS unit)
+cubexr_add_test(cubexr_tracker_loopback_test SERIAL
+  SOURCES tracker_loopback_test.cpp
+  LIBS cubexr_tracker cubexr_fw_host LABELS integration)
+# Its own binary: it replaces the global operator new to count allocations.
+cubexr_add_test(cubexr_tracker_alloc_test
+  SOURCES tracker_alloc_test.cpp
+  LIBS cubexr_tracker LABELS unit)
