@@ -25,8 +25,9 @@
 //                  (heading arbitrary, or W's when an earlier fusion estimate gave the offset)
 //   tracking       the fusion used a camera pose at most tracking_timeout_s ago
 //   inertial_only  older than that: position valid, not tracked (occluded)
-//   lost           the link is lost, stopped, terminated or rejected (DeviceClient declares a
-//                  streaming device lost 250 ms after its last datagram): every flag false
+//   lost           the link is lost, stopped, terminated or rejected (the DeviceClient the
+//                  tracker creates declares a streaming device lost device_lost_after_s, 200 ms,
+//                  after its last datagram): every flag false
 // Orientation valid and tracked whenever the link streams and the IMU has delivered.
 #pragma once
 
