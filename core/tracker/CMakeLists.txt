@@ -4,6 +4,7 @@ add_library(cubexr_tracker STATIC
   pose_snapshot.cpp
   sample_source.cpp
   camera_input.cpp
+  tracker_core.cpp
   tracker.cpp
 )
 target_include_directories(cubexr_tracker PUBLIC ${CUBEXR_ROOT})

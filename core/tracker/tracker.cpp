@@ -2,37 +2,17 @@
 
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <stdexcept>
 #include <utility>
 
-#include "core/force/force_calibration_file.hpp"
-#include "core/force/fsr_divider.hpp"
 #include "core/protocol/host_clock.hpp"
 
 namespace cubexr::tracker {
 
 namespace {
-
-bool link_gone(protocol::LinkState link) {
-  return link == protocol::LinkState::kLost || link == protocol::LinkState::kStopped ||
-         link == protocol::LinkState::kTerminated || link == protocol::LinkState::kRejected;
-}
-
 int64_t to_ns(double seconds) { return static_cast<int64_t>(std::llround(seconds * 1e9)); }
-
-// The rotation about W's z that takes `q_E_B`'s heading onto `q_W_B`'s (both z-up frames).
-std::optional<Eigen::Quaterniond> yaw_offset(const Eigen::Quaterniond& q_W_B,
-                                             const Eigen::Quaterniond& q_E_B) {
-  const Eigen::Quaterniond q_W_E = q_W_B * q_E_B.conjugate();
-  const Eigen::Vector3d x = q_W_E * Eigen::Vector3d::UnitX();
-  if (std::hypot(x.x(), x.y()) < 0.5) return std::nullopt;  // frames far from both z-up
-  return Eigen::Quaterniond(Eigen::AngleAxisd(std::atan2(x.y(), x.x()), Eigen::Vector3d::UnitZ()));
-}
-
 }  // namespace
 
 std::optional<Eigen::Isometry3d> Tracker::Predictor::predict_T_C_B(int64_t t_ns) const {
@@ -63,12 +43,8 @@ Tracker::Tracker(protocol::DeviceClientParams device, TrackerSetup setup, const 
 Tracker::Tracker(std::unique_ptr<SampleSource> source, TrackerSetup setup, const Params& params)
     : params_(params),
       model_(setup.model),
-      q_I_B_(Eigen::Quaterniond(setup.model.T_B_I.rotation()).conjugate().normalized()),
-      R_B_I_(setup.model.T_B_I.rotation()),
       source_(std::move(source)),
-      rest_(params.rest),
-      alignment_(setup.model.T_B_I, params.alignment),
-      grip_(params.grip),
+      tap_(setup.tap),
       camera_queue_(params.camera_queue_capacity) {
   validate_and_build(setup);
 }
@@ -80,16 +56,10 @@ void Tracker::validate_and_build(TrackerSetup& setup) {
   auto require = [](bool ok, const char* what) {
     if (!ok) throw std::invalid_argument(std::string("Tracker params: ") + what);
   };
-  require(params_.tracking_timeout_s > 0.0, "tracking_timeout_s must be > 0");
-  require(params_.inertial_limit_s >= params_.tracking_timeout_s,
-          "inertial_limit_s must be >= tracking_timeout_s");
-  require(params_.max_imu_gap_s > 0.0, "max_imu_gap_s must be > 0");
   require(params_.poll_period_s > 0.0 && params_.poll_period_s <= 0.1,
           "poll_period_s must be in (0, 0.1]");
   require(params_.max_samples_per_publish >= 1, "max_samples_per_publish must be >= 1");
   require(params_.predict_horizon_s >= 0.0, "predict_horizon_s must be >= 0");
-  require(params_.rest_gyro_bias_delay_s >= 0.0 && params_.rest_gyro_bias_delay_s <= 0.7,
-          "rest_gyro_bias_delay_s must be in [0, 0.7] (the candidate ring spans 0.8 s)");
   if (setup.frames && setup.camera) {
     throw std::invalid_argument("Tracker: give either frames or a camera input, not both");
   }
@@ -100,18 +70,7 @@ void Tracker::validate_and_build(TrackerSetup& setup) {
   } else {
     camera_ = std::move(setup.camera);
   }
-
-  fusion::FusionSetup fusion_setup;
-  fusion_setup.T_I_M = model_.T_B_I.inverse();  // M = the cube body B
-  fusion_setup.lever_arm_known = true;
-  fusion_ = fusion::make_pose_fusion(params_.fusion_mode, fusion_setup);
-  attitude_ = imu::make_attitude_filter(params_.attitude_filter, false);
-
-  if (setup.calibration) {
-    explicit_calibration_ = std::move(setup.calibration);
-    apply_calibration(*explicit_calibration_, "the tracker setup's calibration");
-  }
-  work_.fusion = fusion_->stats();
+  core_ = std::make_unique<TrackerCore>(params_, model_, std::move(setup.calibration));
 }
 
 void Tracker::start() {
@@ -132,6 +91,7 @@ void Tracker::stop() {
   if (started_) source_->stop();
   // The fusion thread has ended: this thread is now the slots' only writer.
   if (started_) {
+    if (tap_) tap_->on_link(protocol::host_now_ns(), protocol::LinkState::kStopped);
     publish(protocol::LinkState::kStopped);
     publish_stats();
   }
@@ -206,24 +166,32 @@ void Tracker::fusion_loop() {
     bool changed = false;
     int samples = 0;
     while (samples < params_.max_samples_per_publish && source_->pop_imu(imu)) {
-      handle_imu(imu);
+      if (!first_sample_checked_ && !device_resolved_) {
+        // The device is usually known before its first sample: calibrate from the first one on.
+        first_sample_checked_ = true;
+        resolve_device();
+      }
+      if (tap_) tap_->on_imu(imu);
+      core_->add_imu(imu);
       ++samples;
     }
     while (source_->pop_force(force)) {
-      ++work_.force_samples;
-      if (grip_.update(force) == force::GripForce::Update::kRejected) ++work_.force_rejected;
-      last_force_ns_ = std::max(last_force_ns_, force.host_time_ns);
+      if (tap_) tap_->on_force(force);
+      core_->add_force(force);
       changed = true;
     }
     while (camera_queue_.try_pop(observation)) {
-      handle_observation(observation);
+      if (tap_) tap_->on_observation(observation);
+      core_->add_observation(observation);
       changed = true;
     }
-    const uint64_t applied_before = work_.camera_to_fusion;
-    apply_pending();
-    changed = changed || samples > 0 || work_.camera_to_fusion != applied_before;
+    const int given = core_->apply_pending();
+    changed = changed || samples > 0 || given > 0;
     const protocol::LinkState link = source_->state();
-    if (link != last_link_) changed = true;
+    if (link != last_link_) {
+      if (tap_) tap_->on_link(protocol::host_now_ns(), link);
+      changed = true;
+    }
     if (changed) {
       publish(link);
       publish_stats();
@@ -237,258 +205,17 @@ void Tracker::resolve_device() {
   protocol::DeviceInfo info;
   if (!source_->device_info(info)) return;
   device_resolved_ = true;
-  work_.device_known = true;
-  grip_.set_divider(force::divider_params_from_hello(info.hello.supply_mv, info.hello.divider_ohm));
-  if (explicit_calibration_) {
-    apply_calibration(*explicit_calibration_, "the tracker setup's calibration");
-    return;
-  }
-  if (!params_.load_device_calibration || info.id.empty()) return;
-  std::filesystem::path path;
-  try {
-    path = imu::calibration_file_path(info.id);
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) {
-      spdlog::info("tracker: no calibration file for device {} ({}): samples used as delivered",
-                   info.id, path.string());
-      return;
-    }
-    apply_calibration(imu::load_calibration(path), path.string());
-  } catch (const std::exception& e) {
-    work_.calibration_failed = true;
-    spdlog::error("tracker: calibration of device {} not applied: {}", info.id, e.what());
-  }
-}
-
-void Tracker::apply_calibration(const imu::ImuCalibration& calibration, const std::string& source) {
-  try {
-    const force::ForceCalibration force_calibration = force::force_calibration_of(calibration, source);
-    for (int c = 0; c < force::kForceChannels; ++c) {
-      const auto& channel = force_calibration.channels[static_cast<size_t>(c)];
-      if (channel) grip_.set_calibration(c, channel->params);
-    }
-  } catch (const std::exception& e) {
-    work_.calibration_failed = true;
-    spdlog::error("tracker: force calibration from {} not applied: {}", source, e.what());
-  }
-  calibration_ = calibration;
-  work_.calibration_applied = calibration.has_gyro || calibration.has_accel || calibration.has_mag;
-}
-
-void Tracker::handle_imu(protocol::ImuSample sample) {
-  if (!first_sample_checked_ && !device_resolved_) {
-    // The device is usually known before its first sample: calibrate from the first one on.
-    first_sample_checked_ = true;
-    resolve_device();
-  }
-  if (calibration_) calibration_->apply(sample);
-  ++work_.imu_samples;
-  if (sample.saturated) ++work_.imu_saturated;
-  const Eigen::Vector3d gyr(sample.gyr_rad_s[0], sample.gyr_rad_s[1], sample.gyr_rad_s[2]);
-  const Eigen::Vector3d acc(sample.acc_m_s2[0], sample.acc_m_s2[1], sample.acc_m_s2[2]);
-  if (have_imu_) {
-    const double dt_s = static_cast<double>(sample.host_time_ns - last_imu_ns_) * 1e-9;
-    if (dt_s > params_.max_imu_gap_s) {
-      // The old attitude and rest state describe a device that may have moved or rebooted.
-      ++work_.imu_gaps;
-      attitude_->reset();
-      rest_.reset();
-      attitude_updates_ = 0;
-    } else if (dt_s > 0.0) {
-      if (rest_.update(gyr, acc, dt_s) && params_.rest_gyro_bias) {
-        update_rest_gyro_bias(sample.host_time_ns);
-      } else {
-        bias_candidates_ = 0;  // the rest ended: its latest means may hold the motion's onset
-      }
-      if (attitude_->update_imu(gyr - rest_gyro_bias_, acc, dt_s) == imu::UpdateResult::kApplied) {
-        ++attitude_updates_;
-      }
-    }
-  }
-  fusion::ImuSample f;
-  f.t_ns = sample.host_time_ns;
-  f.gyr_rad_s = gyr;
-  f.acc_m_s2 = acc;
-  f.has_mag = sample.mag_valid;
-  if (sample.mag_valid) f.mag_uT = Eigen::Vector3d(sample.mag_uT[0], sample.mag_uT[1], sample.mag_uT[2]);
-  fusion_->add_imu(f);
-  if (!have_imu_ || sample.host_time_ns > last_imu_ns_) last_imu_ns_ = sample.host_time_ns;
-  last_gyr_ = gyr;
-  have_imu_ = true;
-}
-
-void Tracker::update_rest_gyro_bias(int64_t t_ns) {
-  // Means are kept every kBiasCandidatePeriod; the one committed is the newest at least
-  // rest_gyro_bias_delay_s old, so a slow start of motion that the detector has not yet seen
-  // (its mean is the rate low-passed over 0.2 s) never becomes the bias.
-  const int64_t period_ns = to_ns(kBiasCandidatePeriodS);
-  if (bias_candidates_ == 0 || t_ns - bias_candidate_t_[(bias_candidate_head_ + bias_candidates_ - 1) %
-                                                          kBiasCandidates] >= period_ns) {
-    if (bias_candidates_ == kBiasCandidates) {
-      bias_candidate_head_ = (bias_candidate_head_ + 1) % kBiasCandidates;
-      --bias_candidates_;
-    }
-    const size_t slot = (bias_candidate_head_ + bias_candidates_) % kBiasCandidates;
-    bias_candidate_t_[slot] = t_ns;
-    bias_candidate_[slot] = rest_.gyr_mean_rad_s();
-    ++bias_candidates_;
-  }
-  const int64_t delay_ns = to_ns(params_.rest_gyro_bias_delay_s);
-  while (bias_candidates_ > 0 && t_ns - bias_candidate_t_[bias_candidate_head_] >= delay_ns) {
-    rest_gyro_bias_ = bias_candidate_[bias_candidate_head_];
-    bias_candidate_head_ = (bias_candidate_head_ + 1) % kBiasCandidates;
-    --bias_candidates_;
-  }
-}
-
-void Tracker::handle_observation(const CameraObservation& observation) {
-  ++work_.camera_observations;
-  if (!observation.ok) return;
-  if (!aligned_) {
-    offer_to_alignment(observation);
-    if (!aligned_) return;
-  }
-  // T_W_B = T_W_C T_C_B; the covariance's rotation and position blocks both turn by R_W_C.
-  fusion::CameraPose pose;
-  pose.t_exposure_ns = observation.t_exposure_ns;
-  pose.t_arrival_ns = observation.t_arrival_ns;
-  const Eigen::Matrix3d R_W_C = T_W_C_.rotation();
-  pose.q_W_M = (Eigen::Quaterniond(R_W_C) * observation.q_C_B).normalized();
-  pose.p_W_M = T_W_C_ * observation.p_C_B;
-  pose.has_covariance = observation.has_covariance;
-  if (observation.has_covariance) {
-    fusion::Matrix6d J = fusion::Matrix6d::Zero();
-    J.topLeftCorner<3, 3>() = R_W_C;
-    J.bottomRightCorner<3, 3>() = R_W_C;
-    pose.covariance = J * observation.covariance * J.transpose();
-  }
-  if (pending_count_ == kPendingCapacity) {  // the IMU stalled: the oldest pose is the least use
-    pending_head_ = (pending_head_ + 1) % kPendingCapacity;
-    --pending_count_;
-    ++work_.camera_pending_dropped;
-  }
-  pending_[(pending_head_ + pending_count_) % kPendingCapacity] = pose;
-  ++pending_count_;
-}
-
-void Tracker::offer_to_alignment(const CameraObservation& observation) {
-  if (!rest_.is_rest()) {
-    // A rest that ended before enough frames: start again at the next one.
-    if (alignment_.frames() > 0) alignment_.reset();
-    return;
-  }
-  ++work_.alignment_frames;
-  switch (alignment_.add(observation.q_C_B, rest_.acc_mean_m_s2())) {
-    case fusion::AlignmentUpdate::kRestarted:
-      ++work_.alignment_restarts;
-      break;
-    case fusion::AlignmentUpdate::kRejectedGravity:
-    case fusion::AlignmentUpdate::kRejectedInvalid:
-      ++work_.alignment_rejected;
-      break;
-    default:
-      break;
-  }
-  if (alignment_.ready()) {
-    aligned_ = true;
-    T_C_W_ = alignment_.T_C_W();
-    T_W_C_ = T_C_W_.inverse();
-    work_.world_aligned = true;
-    const Eigen::Vector3d up = alignment_.up_C();
-    spdlog::info("tracker: world aligned from {} frames at rest (up in C: {:.4f} {:.4f} {:.4f})",
-                 alignment_.frames(), up.x(), up.y(), up.z());
-  }
-}
-
-void Tracker::apply_pending() {
-  // A pose is given once the IMU has reached its exposure (PoseFusion rejects future poses).
-  while (pending_count_ > 0 && have_imu_) {
-    const fusion::CameraPose& pose = pending_[pending_head_];
-    if (pose.t_exposure_ns > last_imu_ns_) break;
-    ++work_.camera_to_fusion;
-    if (fusion_->add_camera(pose)) ++work_.camera_applied;
-    pending_head_ = (pending_head_ + 1) % kPendingCapacity;
-    --pending_count_;
-  }
+  core_->set_device(info);
+  if (tap_) tap_->on_device(info, core_->calibration());
 }
 
 void Tracker::publish(protocol::LinkState link) {
-  PoseSnapshot s;
-  s.sequence = ++sequence_;
-  s.t_ns = last_imu_ns_;
-  s.world_aligned = aligned_;
-  if (aligned_) s.set_T_C_W(T_C_W_);
-
-  const force::GripForceOutput& g = grip_.evaluate(std::max(last_imu_ns_, last_force_ns_));
-  s.squeeze = g.squeeze;
-  s.force_above_click = g.force_above_click;
-  s.click = g.click;
-  s.force_stale = g.stale;
-  s.channel_force_n = g.channel_force_n;
-  s.grip_force_n = g.grip_force_n;
-  s.force_time_ns = g.time_ns;
-
-  const bool streaming = link == protocol::LinkState::kStreaming;
-  const Eigen::Quaterniond q_E_B = (attitude_->q_E_I() * q_I_B_).normalized();
-  const fusion::FusedPose fused = fusion_->pose();
-  TrackingState state = TrackingState::kSearching;
-  if (fused.valid) {
-    s.set_q_W_B(fused.q_W_M);
-    s.set_p_W_B(fused.p_W_M);
-    s.set_v_W_B(fused.v_W_M);
-    s.set_w_B(fused.w_M_rad_s);
-    s.position_sigma_m = fused.position_sigma_m;
-    s.orientation_sigma_rad = fused.orientation_sigma_rad;
-    s.last_camera_exposure_ns = fused.last_camera_exposure_ns;
-    s.heading_from_camera = true;
-    if (fused.last_camera_exposure_ns != INT64_MIN) {
-      const double age_s = static_cast<double>(fused.t_ns - fused.last_camera_exposure_ns) * 1e-9;
-      if (age_s <= params_.tracking_timeout_s) {
-        state = TrackingState::kTracking;
-      } else if (age_s <= params_.inertial_limit_s) {
-        state = TrackingState::kInertialOnly;
-      }
-    }
-    if (attitude_updates_ > 0) {
-      if (const auto offset = yaw_offset(fused.q_W_M, q_E_B)) {
-        q_W_E_ = *offset;
-        has_heading_offset_ = true;
-      }
-    }
-  } else {
-    // IMU-only: gravity from the attitude filter, the heading of the last fused estimate if any.
-    s.set_q_W_B(has_heading_offset_ ? Eigen::Quaterniond(q_W_E_ * q_E_B) : q_E_B);
-    s.heading_from_camera = has_heading_offset_;
-    s.set_w_B(R_B_I_ * (last_gyr_ - rest_gyro_bias_ - attitude_->gyro_bias_rad_s()));
-  }
-  if (link_gone(link)) state = TrackingState::kLost;
-  s.state = state;
-  const bool orientation = streaming && have_imu_ && attitude_updates_ > 0 && state != TrackingState::kLost;
-  s.orientation_valid = orientation;
-  s.orientation_tracked = orientation;
-  s.position_valid = state == TrackingState::kTracking || state == TrackingState::kInertialOnly;
-  s.position_tracked = state == TrackingState::kTracking;
+  const PoseSnapshot s = core_->snapshot(link);
   snapshot_.write(s);
-
-  if (state != last_state_) {
-    if (state == TrackingState::kLost) ++work_.times_lost;
-    if (last_state_ == TrackingState::kTracking && state == TrackingState::kInertialOnly) {
-      ++work_.occlusions;
-    }
-    if (state == TrackingState::kTracking && ever_tracked_) ++work_.reacquisitions;
-    if (state == TrackingState::kTracking) ever_tracked_ = true;
-    spdlog::debug("tracker: {} -> {}", to_string(last_state_), to_string(state));
-  }
-  last_state_ = state;
+  if (tap_) tap_->on_snapshot(s);
   last_link_ = link;
-  work_.state = state;
-  work_.link = link;
-  ++work_.snapshots;
 }
 
-void Tracker::publish_stats() {
-  work_.fusion = fusion_->stats();
-  stats_.write(work_);
-}
+void Tracker::publish_stats() { stats_.write(core_->stats()); }
 
 }  // namespace cubexr::tracker
