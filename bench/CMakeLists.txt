@@ -43,3 +43,12 @@ cubexr_warnings(bench_fusion_accuracy)
 add_executable(bench_fusion_cost bench_fusion_cost.cpp)
 target_link_libraries(bench_fusion_cost PRIVATE cubexr_fusion cubexr_sim benchmark::benchmark)
 cubexr_warnings(bench_fusion_cost)
+
+# --- tracker (issue 5) ---
+#   build/release/bench/bench_tracker [--seconds S] [--datagrams N]  latency and CPU, markdown (~50 s)
+add_executable(bench_tracker bench_tracker.cpp)
+target_link_libraries(bench_tracker PRIVATE cubexr_tracker cubexr_protocol)
+# The simulated cubes of the CPU part run in a child process: this build's `cubexr sim`.
+target_compile_definitions(bench_tracker PRIVATE CUBEXR_CLI="$<TARGET_FILE:cubexr>")
+add_dependencies(bench_tracker cubexr)
+cubexr_warnings(bench_tracker)

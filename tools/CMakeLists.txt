@@ -12,7 +12,9 @@ add_library(cubexr_tools STATIC
   cmd_detect.cpp
   cmd_discover.cpp
   cmd_markers.cpp
+  cmd_record.cpp
   cmd_render.cpp
+  cmd_replay.cpp
   cmd_sim.cpp
   cmd_stream.cpp
   cmd_view.cpp
@@ -23,7 +25,7 @@ add_library(cubexr_tools STATIC
 )
 target_include_directories(cubexr_tools PUBLIC ${CUBEXR_ROOT})
 target_link_libraries(cubexr_tools PUBLIC cubexr_protocol cubexr_fw_host cubexr_imu cubexr_imu_plot
-  cubexr_vision cubexr_sim_camera cubexr_fusion cubexr_force CLI11::CLI11
+  cubexr_vision cubexr_sim_camera cubexr_fusion cubexr_force cubexr_tracker CLI11::CLI11
   spdlog::spdlog JsonCpp::JsonCpp)
 target_compile_definitions(cubexr_tools PRIVATE CUBEXR_MANIFEST_DIR="${CUBEXR_ROOT}/manifest")
 cubexr_warnings(cubexr_tools)

@@ -87,6 +87,15 @@ void register_fuse(CLI::App& app);
 //               [--latency-jitter-ms J]   (tools/cmd_camsim.cpp)
 void register_camsim(CLI::App& app);
 
+// cubexr record (--device ID | --simulate MOTION [--seed N] [--grip G] [--hold S] [--no-camera])
+//               [--camera DEV --intrinsics CAM.yaml] [--cube MODEL.json] --out DIR [--seconds S]
+//               [--mode eskf|seed] [--no-frames]   (tools/cmd_record.cpp)
+void register_record(CLI::App& app);
+
+// cubexr replay --session DIR --output POSES.csv [--mode eskf|seed] [--redetect] [--stats]
+//               (tools/cmd_replay.cpp)
+void register_replay(CLI::App& app);
+
 // Sends the default logger's output to stderr when it writes to stdout, so that stdout carries
 // only the command's data (tables, JSON lines). Keeps the logger's level.
 void keep_stdout_for_data();

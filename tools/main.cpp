@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
   cubexr::tools::register_render(app);
   cubexr::tools::register_fuse(app);
   cubexr::tools::register_camsim(app);
+  cubexr::tools::register_record(app);
+  cubexr::tools::register_replay(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -339,7 +339,11 @@ bool EskfFusion::add_camera(const CameraPose& pose) {
     return false;
   }
   // A pose exposed at the newest sample with the IMU running late (t_d > 0) belongs a little
-  // after it: applied at the newest sample (the residual of t_d · rate is within the noise).
+  // after it: applied at the newest sample, against the state extrapolated over the rest of
+  // t_d (below) — what the Jacobian's t_d column assumes. Compared with the newest sample's
+  // state as it is, a positive t_d would leave the residual unchanged while the Jacobian
+  // claims it does not: t_d drifts positive unopposed (to +14 ms for poses handed over at their
+  // exposure) and pose()'s extrapolation by t_d turns it into |ω| t_d of output error.
   const int64_t t_update_ns =
       std::min(pose.t_exposure_ns + seconds_to_ns(t_d), last_sample_.t_ns);
   if (!initialised_) {
@@ -358,7 +362,21 @@ bool EskfFusion::add_camera(const CameraPose& pose) {
   }
   advance_horizon_to(t_update_ns);
   flush_covariance();
-  const PoseResidual prior = pose_residual(horizon_, z, rate_at_horizon());
+  // The part of the pose's IMU time t_e + t_d beyond the newest sample (≥ 0; 0 unless clipped).
+  const double ahead_s =
+      ns_to_seconds(pose.t_exposure_ns - t_update_ns) + t_d;
+  const auto residual = [&]() {
+    const Vector3d w_I = rate_at_horizon();
+    PoseResidual res = pose_residual(horizon_, z, w_I);
+    if (ahead_s > 0.0) {
+      // Constant rates over the few ms ahead: H (at the horizon) is unchanged to first order.
+      EskfState ahead = horizon_;
+      extrapolate(ahead.q_W_I, ahead.p_W_I, ahead.v_W_I, w_I, ahead_s);
+      res.r = pose_residual(ahead, z, w_I).r;
+    }
+    return res;
+  };
+  const PoseResidual prior = residual();
   const Matrix6d HPHt = prior.H * P_ * prior.H.transpose();
   UpdateOutcome outcome =
       apply_update<6>(horizon_, P_, prior.r, prior.H, z.covariance, params_.gate_chi2);
@@ -373,7 +391,7 @@ bool EskfFusion::add_camera(const CameraPose& pose) {
       const double t_v = params_.reanchor_velocity_time_s;
       P_.block<3, 3>(I::kP, I::kP).diagonal().array() += r_p.square();
       P_.block<3, 3>(I::kV, I::kV).diagonal().array() += (r_p / t_v).square();
-      const PoseResidual again = pose_residual(horizon_, z, rate_at_horizon());
+      const PoseResidual again = residual();
       outcome = apply_update<6>(horizon_, P_, again.r, again.H, z.covariance, 0.0);
       reanchored = outcome.applied;
       if (reanchored) ++stats_.camera_position_resets;

@@ -290,6 +290,7 @@ void DeviceClient::stop() {
     published_.state = LinkState::kStopped;
   }
   stats_changed_.notify_all();
+  wake_consumer();
 }
 
 DeviceClientStats DeviceClient::stats() const {
@@ -917,6 +918,7 @@ void DeviceClient::handle_imu(const wire::ImuBatch& batch, int64_t arrival_ns, b
     if (!imu_queue_.try_push(converter_.convert(raw, device_us, host_ns))) ++work_.imu_overruns;
     latency_.add(static_cast<double>(arrival_ns - host_ns) / 1000.0);
   }
+  if (deliver && batch.count > 0) wake_consumer();
 }
 
 void DeviceClient::handle_force(const wire::ForceBatch& batch, bool deliver) {
@@ -934,6 +936,7 @@ void DeviceClient::handle_force(const wire::ForceBatch& batch, bool deliver) {
       ++work_.force_overruns;
     }
   }
+  if (deliver && batch.count > 0) wake_consumer();
 }
 
 void DeviceClient::handle_status(const wire::Status& status, int64_t now_ns) {
@@ -1011,6 +1014,7 @@ void DeviceClient::enter(LinkState next, int64_t now_ns) {
   state_since_ns_ = now_ns;
   state_.store(next, std::memory_order_release);
   publish(now_ns);
+  wake_consumer();
 }
 
 void DeviceClient::enter_lost(int64_t now_ns) {

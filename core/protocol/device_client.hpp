@@ -42,6 +42,7 @@
 #include "core/protocol/samples.hpp"
 #include "core/protocol/sequence_tracker.hpp"
 #include "core/protocol/spsc_queue.hpp"
+#include "core/protocol/wakeup.hpp"
 #include "core/protocol/udp_socket.hpp"
 #include "firmware/core/hal.hpp"
 #include "firmware/core/wire.hpp"
@@ -250,6 +251,9 @@ class DeviceClient {
 
   // Consumer side of the sample queues (one consumer thread each).
   bool pop_imu(ImuSample& sample) { return imu_queue_.try_pop(sample); }
+  // The consumer's wake-up: notified (from the I/O thread) after every datagram that delivered
+  // samples and on every link change. Not owned; set before start(), or nullptr to clear.
+  void set_wakeup(Wakeup* wakeup) { wakeup_.store(wakeup, std::memory_order_release); }
   bool pop_force(ForceSample& sample) { return force_queue_.try_pop(sample); }
 
   LinkState state() const { return state_.load(std::memory_order_acquire); }
@@ -335,6 +339,10 @@ class DeviceClient {
   mutable std::condition_variable stats_changed_;
   DeviceClientStats published_;
   std::atomic<LinkState> state_{LinkState::kIdle};
+  std::atomic<Wakeup*> wakeup_{nullptr};
+  void wake_consumer() {
+    if (Wakeup* w = wakeup_.load(std::memory_order_acquire)) w->notify();
+  }
 
   SpscQueue<ImuSample> imu_queue_;
   SpscQueue<ForceSample> force_queue_;

@@ -4,6 +4,7 @@
 #include <string>
 #include <utility>
 
+#include "core/sim/eased_start_motion.hpp"
 #include "core/sim/rng.hpp"
 
 namespace cubexr::sim {
@@ -20,7 +21,11 @@ GripProfile::Params grip_params_for(const SimulatedCube::Params& params) {
 }  // namespace
 
 SimulatedCube::SimulatedCube(const Params& params)
-    : SimulatedCube(params, make_motion(params.motion, params.seed)) {}
+    : SimulatedCube(params, params.start_hold_s > 0.0
+                                ? std::make_unique<EasedStartMotion>(
+                                      make_motion(params.motion, params.seed),
+                                      EasedStartMotion::Params{params.start_hold_s, 1.0})
+                                : make_motion(params.motion, params.seed)) {}
 
 SimulatedCube::SimulatedCube(const Params& params, std::unique_ptr<Motion> motion)
     : params_(params),

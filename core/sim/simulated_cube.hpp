@@ -33,6 +33,9 @@ class SimulatedCube {
 
   struct Params {
     std::string motion = "slow";  // a name of motion_names()
+    // > 0: the cube lies still at the motion's start pose this long, then eases into the motion
+    // over 1 s (eased_start_motion.hpp), as a session starts with the cube put down in view.
+    double start_hold_s = 0.0;
     uint64_t seed = 1;
     std::string grip = "squeeze";  // a name of GripProfile::names()
     Eigen::Isometry3d T_B_I = Eigen::Isometry3d::Identity();

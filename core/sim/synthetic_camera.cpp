@@ -1,6 +1,7 @@
 // Rendered frames of a moving cube as a frame source (synthetic_camera.hpp).
 #include "core/sim/synthetic_camera.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cmath>
@@ -52,6 +53,18 @@ Eigen::Isometry3d SyntheticCamera::T_C_B(uint64_t index) const {
 
 bool SyntheticCamera::read(vision::Frame& frame) {
   if (params_.frame_count != 0 && next_index_ >= params_.frame_count) return false;
+  if (params_.paced && params_.drop_late_frames) {
+    // A live camera with one buffer: a reader that fell behind gets the newest exposed frame.
+    const int64_t elapsed_ns = protocol::host_now_ns() - start_host_ns_;
+    if (elapsed_ns > 0) {
+      uint64_t newest = static_cast<uint64_t>(std::floor(static_cast<double>(elapsed_ns) * 1e-9 * params_.fps));
+      if (params_.frame_count != 0) newest = std::min(newest, params_.frame_count - 1);
+      if (newest > next_index_) {
+        skipped_ += newest - next_index_;
+        next_index_ = newest;
+      }
+    }
+  }
   const uint64_t index = next_index_++;
   const MotionState s = motion_->at(params_.t0_s + static_cast<double>(index) / params_.fps);
   RenderParams render = params_.render;

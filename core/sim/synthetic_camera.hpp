@@ -22,6 +22,10 @@ struct SyntheticCameraParams {
   // < 0: the host clock when the camera is constructed.
   int64_t start_host_ns = -1;
   bool paced = false;             // true: read() sleeps until the frame's host time
+  // Paced: a reader slower than fps gets the newest frame already exposed, the ones in between
+  // are lost (skipped()), as from a live camera with one driver buffer; false: every frame, ever
+  // later behind its time stamp.
+  bool drop_late_frames = true;
   uint64_t frame_count = 0;       // frames before read() returns false; 0: endless
   // Camera pose in the motion's world W; unset: 0.6 m in front of the cube's start position
   // (along W's -y, W +y being forward), looking at it level (camera x = W +x, y = W -z).
@@ -45,6 +49,8 @@ class SyntheticCamera : public vision::FrameSource {
   // Ground truth of frame `index`: the cube body in the camera frame.
   Eigen::Isometry3d T_C_B(uint64_t index) const;
   int64_t frame_time_ns(uint64_t index) const;
+  // Frames skipped because the reader was late (paced, drop_late_frames).
+  uint64_t skipped() const { return skipped_; }
   const CubeRenderer& renderer() const { return renderer_; }
 
  private:
@@ -54,6 +60,7 @@ class SyntheticCamera : public vision::FrameSource {
   Eigen::Isometry3d T_C_W_;
   int64_t start_host_ns_ = 0;
   uint64_t next_index_ = 0;
+  uint64_t skipped_ = 0;
 };
 
 }  // namespace cubexr::sim

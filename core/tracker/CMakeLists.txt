@@ -6,6 +6,9 @@ add_library(cubexr_tracker STATIC
   camera_input.cpp
   tracker_core.cpp
   tracker.cpp
+  session_format.cpp
+  session_recorder.cpp
+  session_replay.cpp
 )
 target_include_directories(cubexr_tracker PUBLIC ${CUBEXR_ROOT})
 target_link_libraries(cubexr_tracker

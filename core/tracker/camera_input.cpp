@@ -25,6 +25,11 @@ bool DetectorCameraInput::next(const PosePredictor& predictor, CameraObservation
   out.t_exposure_ns = frame_.t_host_ns;
   out.t_arrival_ns = protocol::host_now_ns();
   out.frame_index = frame_.index;
+  set_measurement(detection, out);
+  return true;
+}
+
+void set_measurement(const vision::CubeDetection& detection, CameraObservation& out) {
   out.ok = detection.pose.ok;
   out.q_C_B = detection.pose.q_C_B;
   out.p_C_B = detection.pose.p_C_B;
@@ -32,7 +37,6 @@ bool DetectorCameraInput::next(const PosePredictor& predictor, CameraObservation
   out.covariance = detection.pose.covariance;
   out.tracking_mode = detection.searched_rois;
   out.fell_back_to_full_frame = detection.fell_back_to_full_frame;
-  return true;
 }
 
 void DetectorCameraInput::interrupt() { interrupted_.store(true, std::memory_order_release); }

@@ -36,6 +36,10 @@ struct CameraObservation {
   bool fell_back_to_full_frame = false;  // ... or tried them and searched the whole frame
 };
 
+// The measurement fields of `out` (ok, pose, covariance, search mode) from a detection; the
+// times and the frame index are the caller's.
+void set_measurement(const vision::CubeDetection& detection, CameraObservation& out);
+
 // The tracker's prediction of the cube in C at a frame's exposure time (nullopt while the
 // position is not valid or the world not aligned). Called from the camera thread; lock-free.
 class PosePredictor {

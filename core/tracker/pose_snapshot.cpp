@@ -61,4 +61,13 @@ PoseSnapshot predict(const PoseSnapshot& snapshot, int64_t t_ns, double max_hori
   return out;
 }
 
+std::optional<Eigen::Isometry3d> predict_T_C_B(const PoseSnapshot& snapshot, int64_t t_ns,
+                                               double max_horizon_s) {
+  if (!snapshot.world_aligned || !snapshot.position_valid || !snapshot.orientation_valid) {
+    return std::nullopt;
+  }
+  const PoseSnapshot at = predict(snapshot, t_ns, max_horizon_s);
+  return Eigen::Isometry3d(at.T_C_W() * at.T_W_B());
+}
+
 }  // namespace cubexr::tracker

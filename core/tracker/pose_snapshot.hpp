@@ -18,6 +18,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <type_traits>
 
 namespace cubexr::tracker {
@@ -88,5 +89,10 @@ static_assert(std::is_trivially_copyable_v<PoseSnapshot>);
 // is no longer a constant velocity, and a stale snapshot must not fly away. The position is
 // left alone while it is not valid.
 PoseSnapshot predict(const PoseSnapshot& snapshot, int64_t t_ns, double max_horizon_s = 0.1);
+
+// The cube in the camera frame at t_ns (predict, then T_C_W T_W_B): the detector's tracking
+// prior. nullopt while the world is not aligned or the pose not valid.
+std::optional<Eigen::Isometry3d> predict_T_C_B(const PoseSnapshot& snapshot, int64_t t_ns,
+                                               double max_horizon_s = 0.1);
 
 }  // namespace cubexr::tracker

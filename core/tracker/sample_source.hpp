@@ -13,6 +13,7 @@
 #include "core/protocol/device_client.hpp"
 #include "core/protocol/samples.hpp"
 #include "core/protocol/spsc_queue.hpp"
+#include "core/protocol/wakeup.hpp"
 
 namespace cubexr::tracker {
 
@@ -31,6 +32,9 @@ class SampleSource {
   // The device's identity once known (the Hello); false until then or when the source has none.
   // May allocate: called rarely (until it returns true).
   virtual bool device_info(protocol::DeviceInfo& info) const = 0;
+  // The consumer's wake-up, notified whenever samples were pushed or the link changed (before
+  // start(); nullptr clears it). Without it the consumer finds samples at its next poll.
+  virtual void set_wakeup(protocol::Wakeup* wakeup) = 0;
 };
 
 // The tracker's own DeviceClient: start() asks for streaming (discovery and binding happen in the
@@ -47,6 +51,7 @@ class DeviceSampleSource final : public SampleSource {
   bool pop_force(protocol::ForceSample& sample) override { return client_.pop_force(sample); }
   protocol::LinkState state() const override { return client_.state(); }
   bool device_info(protocol::DeviceInfo& info) const override;
+  void set_wakeup(protocol::Wakeup* wakeup) override { client_.set_wakeup(wakeup); }
 
   protocol::DeviceClient& client() { return client_; }
 
@@ -63,9 +68,12 @@ class InjectedSampleSource final : public SampleSource {
   explicit InjectedSampleSource(size_t imu_capacity = 8192, size_t force_capacity = 4096);
 
   // Producer side (one thread). False when the queue is full (the sample is dropped).
-  bool push_imu(const protocol::ImuSample& sample) { return imu_.try_push(sample); }
-  bool push_force(const protocol::ForceSample& sample) { return force_.try_push(sample); }
-  void set_state(protocol::LinkState state) { state_.store(state, std::memory_order_release); }
+  bool push_imu(const protocol::ImuSample& sample) { return notified(imu_.try_push(sample)); }
+  bool push_force(const protocol::ForceSample& sample) { return notified(force_.try_push(sample)); }
+  void set_state(protocol::LinkState state) {
+    state_.store(state, std::memory_order_release);
+    notified(true);
+  }
   // The identity device_info() reports (before start()).
   void set_device_info(const protocol::DeviceInfo& info);
 
@@ -75,6 +83,7 @@ class InjectedSampleSource final : public SampleSource {
   bool pop_force(protocol::ForceSample& sample) override { return force_.try_pop(sample); }
   protocol::LinkState state() const override { return state_.load(std::memory_order_acquire); }
   bool device_info(protocol::DeviceInfo& info) const override;
+  void set_wakeup(protocol::Wakeup* wakeup) override { wakeup_.store(wakeup, std::memory_order_release); }
 
   bool started() const { return started_.load(std::memory_order_acquire); }
 
@@ -82,6 +91,12 @@ class InjectedSampleSource final : public SampleSource {
   protocol::SpscQueue<protocol::ImuSample> imu_;
   protocol::SpscQueue<protocol::ForceSample> force_;
   std::atomic<protocol::LinkState> state_{protocol::LinkState::kStreaming};
+  bool notified(bool pushed) {
+    if (protocol::Wakeup* w = wakeup_.load(std::memory_order_acquire); pushed && w) w->notify();
+    return pushed;
+  }
+
+  std::atomic<protocol::Wakeup*> wakeup_{nullptr};
   std::atomic<bool> started_{false};
   bool has_info_ = false;  // written before start() only
   protocol::DeviceInfo info_;

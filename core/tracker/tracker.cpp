@@ -18,11 +18,7 @@ int64_t to_ns(double seconds) { return static_cast<int64_t>(std::llround(seconds
 std::optional<Eigen::Isometry3d> Tracker::Predictor::predict_T_C_B(int64_t t_ns) const {
   PoseSnapshot snapshot;
   if (!tracker_.snapshot_.try_read(snapshot)) return std::nullopt;
-  if (!snapshot.world_aligned || !snapshot.position_valid || !snapshot.orientation_valid) {
-    return std::nullopt;
-  }
-  const PoseSnapshot at = tracker::predict(snapshot, t_ns, tracker_.params_.predict_horizon_s);
-  return Eigen::Isometry3d(at.T_C_W() * at.T_W_B());
+  return tracker::predict_T_C_B(snapshot, t_ns, tracker_.params_.predict_horizon_s);
 }
 
 namespace {
@@ -76,6 +72,7 @@ void Tracker::validate_and_build(TrackerSetup& setup) {
 void Tracker::start() {
   if (started_) throw std::logic_error("Tracker::start: already started");
   started_ = true;
+  source_->set_wakeup(&wakeup_);
   source_->start();
   fusion_thread_ = std::thread([this] { fusion_loop(); });
   if (camera_) camera_thread_ = std::thread([this] { camera_loop(); });
@@ -85,10 +82,14 @@ void Tracker::stop() {
   if (stopped_) return;
   stopped_ = true;
   stop_requested_.store(true, std::memory_order_release);
+  wakeup_.notify();
   if (camera_) camera_->interrupt();
   if (camera_thread_.joinable()) camera_thread_.join();
   if (fusion_thread_.joinable()) fusion_thread_.join();
-  if (started_) source_->stop();
+  if (started_) {
+    source_->stop();
+    source_->set_wakeup(nullptr);
+  }
   // The fusion thread has ended: this thread is now the slots' only writer.
   if (started_) {
     if (tap_) tap_->on_link(protocol::host_now_ns(), protocol::LinkState::kStopped);
@@ -145,7 +146,9 @@ void Tracker::camera_loop() {
     if (observation.ok && observation.tracking_mode && !observation.fell_back_to_full_frame) {
       camera_tracking_mode_.fetch_add(1, std::memory_order_acq_rel);
     }
-    if (!camera_queue_.try_push(observation)) {
+    if (camera_queue_.try_push(observation)) {
+      wakeup_.notify();
+    } else {
       camera_overruns_.fetch_add(1, std::memory_order_acq_rel);
     }
   }
@@ -196,7 +199,7 @@ void Tracker::fusion_loop() {
       publish(link);
       publish_stats();
     } else {
-      std::this_thread::sleep_for(poll);
+      wakeup_.wait_for(poll);  // until samples, a measurement, a link change or stop()
     }
   }
 }

@@ -42,6 +42,7 @@
 #include "core/imu/calibration_store.hpp"
 #include "core/protocol/device_client.hpp"
 #include "core/protocol/spsc_queue.hpp"
+#include "core/protocol/wakeup.hpp"
 #include "core/tracker/camera_input.hpp"
 #include "core/tracker/pose_snapshot.hpp"
 #include "core/tracker/sample_source.hpp"
@@ -148,6 +149,8 @@ class Tracker {
   SeqlockSlot<TrackerStats> stats_;
 
   Predictor predictor_{*this};
+  // The fusion thread sleeps on it; the source, the camera thread and stop() notify it.
+  protocol::Wakeup wakeup_;
   std::atomic<bool> stop_requested_{false};
   bool started_ = false;
   bool stopped_ = false;

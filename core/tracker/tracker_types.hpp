@@ -57,9 +57,11 @@ struct TrackerParams {
   protocol::StreamMode stream_mode = protocol::StreamMode::kNormal;
   // Camera measurements waiting for the fusion thread (a power of two).
   size_t camera_queue_capacity = 64;
-  // The fusion thread sleeps this long when nothing arrived (the device sends 4-sample batches
-  // at 1 kHz: 0.5 ms keeps the added latency below a batch period).
-  double poll_period_s = 0.0005;
+  // The fusion thread waits for the source's, the camera's or stop()'s wake-up
+  // (protocol::Wakeup: a sample is handled within a thread wake-up of its arrival), at most
+  // this long: the period of its housekeeping (the device's identity, link changes a source
+  // does not signal).
+  double poll_period_s = 0.01;
   // A snapshot after at most this many IMU samples (while catching up after a stall).
   int max_samples_per_publish = 16;
   // predict(): the extrapolation horizon (pose_snapshot.hpp).

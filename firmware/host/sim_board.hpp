@@ -20,6 +20,8 @@ class SimClock final : public fw::Clock {
   uint32_t micros() override;
   // Seconds since the board was made: the simulation time the physics runs on.
   double sim_time_s() const;
+  // The host steady-clock time of simulation time 0.
+  int64_t start_host_ns() const { return start_ns_; }
 
  private:
   int64_t start_ns_;

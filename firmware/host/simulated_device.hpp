@@ -65,6 +65,9 @@ class SimulatedDevice {
   // Ground truth, for tests and the studio.
   const sim::SimulatedCube& cube() const { return *cube_; }
   double sim_time_s() const { return clock_.sim_time_s(); }
+  // Host steady-clock time of simulation time 0: truth(t_s) is the cube at host time
+  // sim_start_host_ns() + t_s * 1e9.
+  int64_t sim_start_host_ns() const { return clock_.start_host_ns(); }
 
  private:
   void run();

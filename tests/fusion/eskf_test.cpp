@@ -192,6 +192,19 @@ TEST(EskfFusion, EstimatesTheImuTimeOffset) {
   EXPECT_LT(e.rotation_rms_rad, 0.3 * kDeg);
 }
 
+TEST(EskfFusion, EstimatesTheImuTimeOffsetFromPosesGivenAtTheirExposure) {
+  // No latency: each pose is given at the IMU sample of its exposure, before the IMU has
+  // reached t_e + t_d. The update then sits at the newest sample and must still see t_d
+  // (the state extrapolated over the rest of it), or t_d cannot grow and pose() is |ω| t_d off.
+  Scenario sc = realistic();
+  sc.camera_latency_s = 0.0;
+  sc.imu_delay_s = 0.006;
+  EskfFusion f(known_setup());
+  const Errors e = run_and_score(f, sc, 10.0);
+  EXPECT_NEAR(f.horizon_state().time_offset_s, 0.006, 0.0015);
+  EXPECT_LT(e.rotation_rms_rad, 0.3 * kDeg);
+}
+
 TEST(EskfFusion, RefinesAMisalignedBodyRotation) {
   FusionSetup setup = known_setup();
   const Eigen::Quaterniond truth(test::test_T_I_M().rotation());

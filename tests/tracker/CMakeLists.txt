@@ -3,6 +3,10 @@
 cubexr_add_test(cubexr_tracker_test
   SOURCES seqlock_test.cpp pose_snapshot_test.cpp world_alignment_test.cpp tracker_test.cpp
   LIBS cubexr_tracker cubexr_sim_camera LABELS unit)
+# Session files, recording and deterministic replay.
+cubexr_add_test(cubexr_session_test
+  SOURCES session_format_test.cpp session_replay_test.cpp
+  LIBS cubexr_tracker LABELS unit)
 cubexr_add_test(cubexr_tracker_loopback_test SERIAL
   SOURCES tracker_loopback_test.cpp
   LIBS cubexr_tracker cubexr_fw_host LABELS integration)

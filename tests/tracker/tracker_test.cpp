@@ -100,11 +100,12 @@ TEST(Tracker, StatesThroughStartOcclusionLimitReacquisitionAndDeviceLoss) {
   EXPECT_GT(inertial, 40);
   EXPECT_GT(searching_after, 10);
   EXPECT_GT(tracking_again, 20);
-  // 0.2° / 1 mm camera noise (per axis), MEMS-level IMU noise: millimetres and about a degree
-  // at worst (measured 5.3 mm and 1.15°: the ESKF's errors grow with the rotation rate, ~0 with
-  // noiseless poses). The bounds keep a margin; a wrong frame conversion is off by tens.
-  EXPECT_LT(worst_p, 0.012);
-  EXPECT_LT(worst_r, 2.0 * kDeg);
+  // 0.2° / 1 mm camera noise (per axis), MEMS-level IMU noise: measured 1.9 mm and 0.25° at
+  // worst (poses handed over at their exposure: before the ESKF extrapolated its residual over
+  // the time offset, t_d drifted to +14 ms and the error grew with the rate to 1.15°). The
+  // bounds keep a margin; a wrong frame conversion is off by tens.
+  EXPECT_LT(worst_p, 0.006);
+  EXPECT_LT(worst_r, 0.75 * kDeg);
   std::printf("tracked: worst position error %.2f mm, rotation %.3f°\n", worst_p * 1e3,
               worst_r / kDeg);
 

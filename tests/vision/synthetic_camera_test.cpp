@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+
 #include <opencv2/aruco.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -108,6 +111,25 @@ TEST(SyntheticCamera, PacedReadWaitsForTheFrameTime) {
     EXPECT_GE(protocol::host_now_ns(), frame.t_host_ns);
   }
   EXPECT_EQ(frame.index, 2u);
+}
+
+TEST(SyntheticCamera, PacedReaderThatFallsBehindGetsTheNewestFrame) {
+  SyntheticCameraParams p = small_params();
+  p.paced = true;
+  p.start_host_ns = -1;
+  p.fps = 100;
+  p.frame_count = 0;  // endless
+  SyntheticCamera camera(small_renderer(), make_motion("rest", 1), p);
+  vision::Frame frame;
+  ASSERT_TRUE(camera.read(frame));
+  const uint64_t first = frame.index;
+  const uint64_t skipped_before = camera.skipped();
+  std::this_thread::sleep_for(std::chrono::milliseconds(105));  // 10 more frames exposed meanwhile
+  ASSERT_TRUE(camera.read(frame));
+  EXPECT_GE(frame.index, first + 10);
+  EXPECT_EQ(camera.skipped() - skipped_before, frame.index - first - 1);
+  // Its stamp is its exposure, not the time it was read: about a frame period ago, not 100 ms.
+  EXPECT_LE(protocol::host_now_ns() - frame.t_host_ns, 50'000'000);
 }
 
 TEST(SyntheticCamera, RejectsBadParams) {

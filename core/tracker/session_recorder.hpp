@@ -1,0 +1,148 @@
+// Records a running tracker into a session directory (session_format.hpp). As the tracker's
+// TrackerTap it only copies each event into a lock-free queue on the fusion thread; its own
+// writer thread formats and writes the files, so a slow disk never delays the tracker (a full
+// queue drops the event and counts it in session.json's "counts"). Frames are saved by a
+// FrameSource wrapper (record_frames) on the camera thread, encoded to PNG on a second writer
+// thread.
+//
+// Lifecycle: construct (creates the directory, which must not exist or be empty), hand tap()
+// and record_frames() to the tracker, start the tracker, ... stop the tracker, then finish()
+// (drains the queues, closes the files, writes session.json).
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "core/protocol/spsc_queue.hpp"
+#include "core/tracker/session_format.hpp"
+#include "core/tracker/tracker_tap.hpp"
+#include "core/vision/frame_source.hpp"
+
+namespace cubexr::tracker {
+
+struct SessionRecorderParams {
+  // Queue capacities (powers of two): at 1 kHz the IMU queue holds 16 s, far more than any
+  // disk stall the writer thread sleeps through.
+  size_t imu_queue = 16384;
+  size_t force_queue = 4096;
+  size_t detection_queue = 1024;
+  size_t pose_queue = 16384;
+  size_t link_queue = 64;
+  // Frames waiting for the PNG encoder (each a full image, ~1 MB at 720p grey): 2 s at 30 Hz
+  // of a slow disk or a busy machine; beyond this a frame is dropped (counted).
+  size_t frame_queue = 64;
+  // PNG compression 0..9: 1 encodes a 720p grey frame in a few ms, lossless like any level.
+  int png_compression = 1;
+  // The writer thread's sleep when nothing is queued.
+  double writer_period_s = 0.002;
+};
+
+// The truth of a simulated session at a host time (evaluated on the writer thread).
+using TruthFunction = std::function<TruthRecord(int64_t host_ns)>;
+
+struct RecorderProgress {
+  uint64_t imu = 0, force = 0, detections = 0, detected = 0, poses = 0, frames = 0, dropped = 0;
+  int64_t first_ns = 0, last_ns = 0;
+  TrackingState state = TrackingState::kSearching;
+};
+
+class SessionRecorder final : public TrackerTap {
+ public:
+  using Params = SessionRecorderParams;
+
+  // `info`: the static part of session.json (source, tracker params, camera, intrinsics, model,
+  // simulation); the device, calibration and counts are filled in while recording. Throws
+  // SessionFormatError when the directory exists and is not empty or cannot be created.
+  SessionRecorder(std::filesystem::path dir, SessionInfo info, const Params& params = Params{});
+  ~SessionRecorder() override;
+  SessionRecorder(const SessionRecorder&) = delete;
+  SessionRecorder& operator=(const SessionRecorder&) = delete;
+
+  // Simulated sessions: truth.csv gets truth(host_ns) for every IMU sample. Before any event.
+  void set_truth(TruthFunction truth);
+  // Wraps the tracker's frame source so that every frame read is also saved to frames/.
+  std::unique_ptr<vision::FrameSource> record_frames(std::unique_ptr<vision::FrameSource> source);
+
+  // After the tracker has stopped: writes everything queued and session.json. Idempotent.
+  // Throws SessionFormatError on a write error (the files written so far stay).
+  const SessionInfo& finish();
+
+  RecorderProgress progress() const;
+  const std::filesystem::path& dir() const { return dir_; }
+
+  // TrackerTap (the tracker's fusion thread).
+  void on_device(const protocol::DeviceInfo& info,
+                 const std::optional<imu::ImuCalibration>& calibration) override;
+  void on_imu(const protocol::ImuSample& raw) override;
+  void on_force(const protocol::ForceSample& sample) override;
+  void on_observation(const CameraObservation& observation) override;
+  void on_link(int64_t t_ns, protocol::LinkState link) override;
+  void on_snapshot(const PoseSnapshot& snapshot) override;
+
+ private:
+  class FrameRecorder;
+  struct File {
+    std::FILE* file = nullptr;
+    std::string path;
+    std::string buffer;
+  };
+
+  void open(File& f, const char* name, const char* header);
+  void flush(File& f);
+  bool drain();  // writer thread: true if anything was written
+  void writer_loop();
+  void frame_loop();
+  void save_frame(const vision::Frame& frame);
+
+  std::filesystem::path dir_;
+  SessionInfo info_;
+  Params params_;
+  TruthFunction truth_;
+
+  protocol::SpscQueue<protocol::ImuSample> imu_q_;
+  protocol::SpscQueue<ForceRecord> force_q_;
+  protocol::SpscQueue<DetectionRecord> detection_q_;
+  protocol::SpscQueue<PoseSnapshot> pose_q_;
+  protocol::SpscQueue<LinkRecord> link_q_;
+  uint64_t imu_seen_ = 0;  // fusion thread: IMU samples received (the after_imu of other events)
+
+  File imu_file_, force_file_, detection_file_, pose_file_, link_file_, truth_file_, times_file_;
+  std::string write_error_;  // writer thread, read after join
+
+  std::mutex truth_mutex_;   // set_truth vs the writer thread (never taken by the tracker)
+  std::mutex device_mutex_;  // on_device (fusion thread, once) vs finish()
+  bool has_device_ = false;
+  protocol::DeviceInfo device_;
+  uint64_t device_after_imu_ = 0;
+  std::optional<imu::ImuCalibration> calibration_;
+
+  // Frames: the camera thread queues copies, the frame thread encodes them.
+  std::mutex frame_mutex_;
+  std::condition_variable frame_cv_;
+  std::deque<vision::Frame> frame_queue_;
+  bool frames_enabled_ = false;
+  bool frame_stop_ = false;
+  std::thread frame_thread_;
+
+  std::atomic<uint64_t> n_imu_{0}, n_force_{0}, n_detections_{0}, n_detected_{0}, n_poses_{0},
+      n_link_{0}, n_frames_{0}, n_truth_{0};
+  std::atomic<uint64_t> drop_imu_{0}, drop_force_{0}, drop_detections_{0}, drop_poses_{0},
+      drop_link_{0}, drop_frames_{0};
+  std::atomic<int64_t> first_ns_{0}, last_ns_{0};
+  std::atomic<TrackingState> state_{TrackingState::kSearching};
+
+  std::atomic<bool> stop_{false};
+  std::thread writer_;
+  bool finished_ = false;
+};
+
+}  // namespace cubexr::tracker
