@@ -8,3 +8,21 @@ set_tests_properties(cli_end_to_end PROPERTIES LABELS integration TIMEOUT 60)
 add_test(NAME camera_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/camera_end_to_end.sh $<TARGET_FILE:cubexr>)
 set_tests_properties(camera_end_to_end PROPERTIES LABELS integration TIMEOUT 90)
+
+# `cubexr record --simulate` once (the fixture), then `cubexr replay` on that session.
+set(CUBEXR_RECORD_DIR ${CMAKE_CURRENT_BINARY_DIR}/record_replay)
+add_test(NAME record_replay_session
+  COMMAND sh -c "rm -rf '${CUBEXR_RECORD_DIR}' && mkdir -p '${CUBEXR_RECORD_DIR}' && \
+'$<TARGET_FILE:cubexr>' record --simulate slow --seed 3 --seconds 7 --out '${CUBEXR_RECORD_DIR}/session' \
+> '${CUBEXR_RECORD_DIR}/record.out' 2> '${CUBEXR_RECORD_DIR}/record.err'")
+set_tests_properties(record_replay_session PROPERTIES LABELS integration TIMEOUT 120 RUN_SERIAL TRUE
+  FIXTURES_SETUP record_replay)
+add_executable(cubexr_record_replay_test record_replay_test.cpp)
+target_link_libraries(cubexr_record_replay_test PRIVATE cubexr_tracker GTest::gtest GTest::gmock
+  GTest::gtest_main)
+target_compile_definitions(cubexr_record_replay_test PRIVATE
+  CUBEXR_BINARY="$<TARGET_FILE:cubexr>" CUBEXR_SESSION_DIR="${CUBEXR_RECORD_DIR}")
+add_dependencies(cubexr_record_replay_test cubexr)
+cubexr_warnings(cubexr_record_replay_test)
+gtest_discover_tests(cubexr_record_replay_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration
+  RUN_SERIAL TRUE FIXTURES_REQUIRED record_replay TIMEOUT 300)
