@@ -9,11 +9,14 @@ add_test(NAME camera_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/camera_end_to_end.sh $<TARGET_FILE:cubexr>)
 set_tests_properties(camera_end_to_end PROPERTIES LABELS integration TIMEOUT 90)
 
-# `cubexr record --simulate` once (the fixture), then `cubexr replay` on that session.
+# `cubexr record --simulate` once (the fixture), then `cubexr replay` on that session. 4 s still
+# (the world alignment), then the slow hand motion; a 640x360 camera so that a sanitizer build
+# still renders and detects several frames a second (a live camera drops late frames).
 set(CUBEXR_RECORD_DIR ${CMAKE_CURRENT_BINARY_DIR}/record_replay)
+set(CUBEXR_RECORD_ARGS "record --simulate slow --seed 3 --hold 4 --seconds 10 --intrinsics ${CMAKE_CURRENT_SOURCE_DIR}/camera-640x360.yaml")
 add_test(NAME record_replay_session
   COMMAND sh -c "rm -rf '${CUBEXR_RECORD_DIR}' && mkdir -p '${CUBEXR_RECORD_DIR}' && \
-'$<TARGET_FILE:cubexr>' record --simulate slow --seed 3 --seconds 7 --out '${CUBEXR_RECORD_DIR}/session' \
+'$<TARGET_FILE:cubexr>' ${CUBEXR_RECORD_ARGS} --out '${CUBEXR_RECORD_DIR}/session' \
 > '${CUBEXR_RECORD_DIR}/record.out' 2> '${CUBEXR_RECORD_DIR}/record.err'")
 set_tests_properties(record_replay_session PROPERTIES LABELS integration TIMEOUT 120 RUN_SERIAL TRUE
   FIXTURES_SETUP record_replay)
@@ -21,7 +24,8 @@ add_executable(cubexr_record_replay_test record_replay_test.cpp)
 target_link_libraries(cubexr_record_replay_test PRIVATE cubexr_tracker GTest::gtest GTest::gmock
   GTest::gtest_main)
 target_compile_definitions(cubexr_record_replay_test PRIVATE
-  CUBEXR_BINARY="$<TARGET_FILE:cubexr>" CUBEXR_SESSION_DIR="${CUBEXR_RECORD_DIR}")
+  CUBEXR_BINARY="$<TARGET_FILE:cubexr>" CUBEXR_SESSION_DIR="${CUBEXR_RECORD_DIR}"
+  CUBEXR_RECORD_ARGS="${CUBEXR_RECORD_ARGS}")
 add_dependencies(cubexr_record_replay_test cubexr)
 cubexr_warnings(cubexr_record_replay_test)
 gtest_discover_tests(cubexr_record_replay_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration
