@@ -13,7 +13,13 @@ set_tests_properties(camera_end_to_end PROPERTIES LABELS integration TIMEOUT 90)
 # (the world alignment), then the slow hand motion; a 640x360 camera so that a sanitizer build
 # still renders and detects several frames a second (a live camera drops late frames).
 set(CUBEXR_RECORD_DIR ${CMAKE_CURRENT_BINARY_DIR}/record_replay)
-set(CUBEXR_RECORD_ARGS "record --simulate slow --seed 3 --hold 4 --seconds 10 --intrinsics ${CMAKE_CURRENT_SOURCE_DIR}/camera-640x360.yaml")
+# Under a sanitizer frames come at a few per second: a longer rest gives the alignment its 10.
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(CUBEXR_RECORD_TIMING "--hold 8 --seconds 12")
+else()
+  set(CUBEXR_RECORD_TIMING "--hold 4 --seconds 10")
+endif()
+set(CUBEXR_RECORD_ARGS "record --simulate slow --seed 3 ${CUBEXR_RECORD_TIMING} --intrinsics ${CMAKE_CURRENT_SOURCE_DIR}/camera-640x360.yaml")
 add_test(NAME record_replay_session
   COMMAND sh -c "rm -rf '${CUBEXR_RECORD_DIR}' && mkdir -p '${CUBEXR_RECORD_DIR}' && \
 '$<TARGET_FILE:cubexr>' ${CUBEXR_RECORD_ARGS} --out '${CUBEXR_RECORD_DIR}/session' \

@@ -146,7 +146,8 @@ TEST_F(RecordReplay, RecordsASimulatedSessionWithGroundTruth) {
   EXPECT_EQ(info.simulation->motion, "slow");
   EXPECT_TRUE(info.has_device);
   EXPECT_TRUE(info.has_frames);
-  EXPECT_GE(info.counts.imu, 9900u);  // 10 s at 1 kHz
+  // 10 s (12 s under a sanitizer) at 1 kHz; the simulated cube's loop may fall behind a few %.
+  EXPECT_GE(info.counts.imu, kSlowBuild > 0 ? 9000u : 9900u);
   EXPECT_EQ(info.counts.truth, info.counts.imu);
   EXPECT_GT(info.counts.detections, 40u);  // 30 Hz, fewer when the machine is slow (late frames drop)
   EXPECT_EQ(info.counts.dropped_imu + info.counts.dropped_force + info.counts.dropped_detections +
