@@ -41,12 +41,26 @@ Vector3d quaternion_log(const Quaterniond& q_in) {
   return v * (2.0 * std::atan2(s, q.w()) / s);
 }
 
+Eigen::Matrix<double, 3, 6> cross_axis_jacobian(const Vector3d& u) {
+  Eigen::Matrix<double, 3, 6> D = Eigen::Matrix<double, 3, 6>::Zero();
+  D(0, 0) = u.y();
+  D(0, 1) = u.z();
+  D(1, 2) = u.x();
+  D(1, 3) = u.z();
+  D(2, 4) = u.x();
+  D(2, 5) = u.y();
+  return D;
+}
+
 Vector3d corrected_rate(const EskfState& x, const Vector3d& gyr_rad_s) {
-  return (Vector3d::Ones() + x.gyro_scale).cwiseProduct(gyr_rad_s - x.gyro_bias_rad_s);
+  const Vector3d u = gyr_rad_s - x.gyro_bias_rad_s;
+  return (Vector3d::Ones() + x.gyro_scale).cwiseProduct(u) +
+         cross_axis_jacobian(u) * x.gyro_cross_axis;
 }
 
 Vector3d corrected_acceleration(const EskfState& x, const Vector3d& acc_m_s2) {
-  return (Vector3d::Ones() + x.acc_scale).cwiseProduct(acc_m_s2 - x.acc_bias_m_s2);
+  const Vector3d u = acc_m_s2 - x.acc_bias_m_s2;
+  return (Vector3d::Ones() + x.acc_scale).cwiseProduct(u) + cross_axis_jacobian(u) * x.acc_cross_axis;
 }
 
 void propagate_nominal(EskfState& x, const ImuInterval& in, double dt_s) {
@@ -80,28 +94,37 @@ void propagate_covariance(EskfCovariance& P, const EskfState& x, const ImuInterv
   const Matrix3d A_vsa = R * a_unscaled.asDiagonal() * dt_s;
   const Matrix3d A_psa = 0.5 * dt_s * A_vsa;
   const Matrix3d A_thsg = Matrix3d(w_unscaled.asDiagonal()) * dt_s;
+  const Eigen::Matrix<double, 3, 6> A_vma = R * cross_axis_jacobian(a_unscaled) * dt_s;
+  const Eigen::Matrix<double, 3, 6> A_pma = 0.5 * dt_s * A_vma;
+  const Eigen::Matrix<double, 3, 6> A_thmg = cross_axis_jacobian(w_unscaled) * dt_s;
 
-  // M = A P (9 × 19): rows p, v, θ.
+  // M = A P (9 × 40): rows p, v, θ.
   Eigen::Matrix<double, 9, kEskfDim> M;
   M.middleRows<3>(0) = dt_s * P.middleRows<3>(I::kV) + A_pth * P.middleRows<3>(I::kTheta) +
-                       A_pba * P.middleRows<3>(I::kBa) + A_psa * P.middleRows<3>(I::kAccScale);
+                       A_pba * P.middleRows<3>(I::kBa) + A_psa * P.middleRows<3>(I::kAccScale) +
+                       A_pma * P.middleRows<6>(I::kAccCrossAxis);
   M.middleRows<3>(3) = A_vth * P.middleRows<3>(I::kTheta) + A_vba * P.middleRows<3>(I::kBa) +
-                       A_vsa * P.middleRows<3>(I::kAccScale);
+                       A_vsa * P.middleRows<3>(I::kAccScale) +
+                       A_vma * P.middleRows<6>(I::kAccCrossAxis);
   M.middleRows<3>(6) = A_thth * P.middleRows<3>(I::kTheta) + A_thbg * P.middleRows<3>(I::kBg) +
-                       A_thsg * P.middleRows<3>(I::kGyroScale);
+                       A_thsg * P.middleRows<3>(I::kGyroScale) +
+                       A_thmg * P.middleRows<6>(I::kGyroCrossAxis);
 
   // N = M Aᵀ (9 × 9): columns p, v, θ.
   Eigen::Matrix<double, 9, 9> N;
   N.middleCols<3>(0) = dt_s * M.middleCols<3>(I::kV) +
                        M.middleCols<3>(I::kTheta) * A_pth.transpose() +
                        M.middleCols<3>(I::kBa) * A_pba.transpose() +
-                       M.middleCols<3>(I::kAccScale) * A_psa.transpose();
+                       M.middleCols<3>(I::kAccScale) * A_psa.transpose() +
+                       M.middleCols<6>(I::kAccCrossAxis) * A_pma.transpose();
   N.middleCols<3>(3) = M.middleCols<3>(I::kTheta) * A_vth.transpose() +
                        M.middleCols<3>(I::kBa) * A_vba.transpose() +
-                       M.middleCols<3>(I::kAccScale) * A_vsa.transpose();
+                       M.middleCols<3>(I::kAccScale) * A_vsa.transpose() +
+                       M.middleCols<6>(I::kAccCrossAxis) * A_vma.transpose();
   N.middleCols<3>(6) = M.middleCols<3>(I::kTheta) * A_thth.transpose() +
                        A_thbg * M.middleCols<3>(I::kBg) +
-                       M.middleCols<3>(I::kGyroScale) * A_thsg.transpose();
+                       M.middleCols<3>(I::kGyroScale) * A_thsg.transpose() +
+                       M.middleCols<6>(I::kGyroCrossAxis) * A_thmg.transpose();
 
   P.topRows<9>() += M;
   P.leftCols<9>() += M.transpose();
@@ -141,6 +164,8 @@ void inject_error(EskfState& x, EskfCovariance& P, const Eigen::Matrix<double, k
   x.q_I_M = (x.q_I_M * quaternion_exp(dx.segment<3>(I::kRot))).normalized();
   x.acc_scale += dx.segment<3>(I::kAccScale);
   x.gyro_scale += dx.segment<3>(I::kGyroScale);
+  x.acc_cross_axis += dx.segment<6>(I::kAccCrossAxis);
+  x.gyro_cross_axis += dx.segment<6>(I::kGyroCrossAxis);
   // Reset Jacobian (Solà eq. 287): the error is now expressed about the corrected attitude.
   const Matrix3d G = Matrix3d::Identity() - 0.5 * skew(d_theta);
   P.middleRows<3>(I::kTheta) = (G * P.middleRows<3>(I::kTheta)).eval();
@@ -163,8 +188,8 @@ UpdateOutcome apply_update(EskfState& x, EskfCovariance& P, const Eigen::Matrix<
   const Eigen::Matrix<double, kEskfDim, D> K = ldlt.solve(PHt.transpose()).transpose();
   const Eigen::Matrix<double, kEskfDim, 1> dx = K * r;
   if (!dx.allFinite()) return out;
-  // P − K S Kᵀ = P − K (P Hᵀ)ᵀ: the optimal-gain form, 28·28·D multiply-adds instead of the
-  // Joseph form's 2·28³ (a third of the filter's cost at 30 Hz); symmetrised against round-off.
+  // P − K S Kᵀ = P − K (P Hᵀ)ᵀ: the optimal-gain form, 40·40·D multiply-adds instead of the
+  // Joseph form's 2·40³ (a third of the filter's cost at 30 Hz); symmetrised against round-off.
   P.noalias() -= K * PHt.transpose();
   P = 0.5 * (P + P.transpose()).eval();
   inject_error(x, P, dx);

@@ -176,6 +176,8 @@ void EskfFusion::initialise(const CameraPose& pose, const PoseMeasurement& z,
     horizon_.q_I_M = previous.q_I_M;
     horizon_.acc_scale = previous.acc_scale;
     horizon_.gyro_scale = previous.gyro_scale;
+    horizon_.acc_cross_axis = previous.acc_cross_axis;
+    horizon_.gyro_cross_axis = previous.gyro_cross_axis;
     horizon_.time_offset_s = previous.time_offset_s;
   }
   horizon_.q_W_I = (z.q_W_M * horizon_.q_I_M.inverse()).normalized();
@@ -193,6 +195,9 @@ void EskfFusion::initialise(const CameraPose& pose, const PoseMeasurement& z,
       P_.block<3, 3>(index, index) = previous_P.block<3, 3>(index, index);
     }
     P_(I::kTd, I::kTd) = previous_P(I::kTd, I::kTd);
+    for (const int index : {I::kAccCrossAxis, I::kGyroCrossAxis}) {
+      P_.block<6, 6>(index, index) = previous_P.block<6, 6>(index, index);
+    }
   } else {
     diag3(I::kBg, params_.initial_gyro_bias_sigma_rad_s);
     diag3(I::kBa, params_.initial_acc_bias_sigma_m_s2);
@@ -200,6 +205,15 @@ void EskfFusion::initialise(const CameraPose& pose, const PoseMeasurement& z,
     if (params_.initial_acc_scale_sigma > 0.0) diag3(I::kAccScale, params_.initial_acc_scale_sigma);
     if (params_.initial_gyro_scale_sigma > 0.0) {
       diag3(I::kGyroScale, params_.initial_gyro_scale_sigma);
+    }
+    const auto diag6 = [&](int index, double sigma) {
+      P_.block<6, 6>(index, index) = Matrix6d::Identity() * sigma * sigma;
+    };
+    if (params_.initial_acc_cross_axis_sigma > 0.0) {
+      diag6(I::kAccCrossAxis, params_.initial_acc_cross_axis_sigma);
+    }
+    if (params_.initial_gyro_cross_axis_sigma > 0.0) {
+      diag6(I::kGyroCrossAxis, params_.initial_gyro_cross_axis_sigma);
     }
     if (params_.estimate_extrinsic_rotation) {
       diag3(I::kRot, params_.initial_extrinsic_rotation_sigma_rad);

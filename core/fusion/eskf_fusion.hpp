@@ -40,6 +40,9 @@ class EskfFusion : public PoseFusion {
     // after; 0 disables the state.
     double initial_acc_scale_sigma = 0.01;
     double initial_gyro_scale_sigma = 0.01;
+    // Cross-axis sensitivities (eskf.hpp): MPU-9250 ±2 % before calibration; 0 disables them.
+    double initial_acc_cross_axis_sigma = 0.01;
+    double initial_gyro_cross_axis_sigma = 0.01;
     // The body's axes relative to the IMU's are refined from this prior (see eskf.hpp).
     bool estimate_extrinsic_rotation = true;
     double initial_extrinsic_rotation_sigma_rad = 0.035;  // 2°
@@ -72,8 +75,8 @@ class EskfFusion : public PoseFusion {
     double adaptive_position_sigma_ceiling_m = 0.1;
     int reinit_after_rejections = 8;
     // The covariance is propagated over blocks of IMU intervals this long (the nominal state
-    // over every interval): the error dynamics change slowly next to 1 kHz, and a 28-state step
-    // costs ~2 µs. Every update first brings the covariance to the state's time.
+    // over every interval): the error dynamics change slowly next to 1 kHz, and a 40-state step
+    // costs a few µs. Every update first brings the covariance to the state's time.
     double covariance_period_s = 0.004;
     // IMU history: how late a camera pose may arrive. The ring holds `history_capacity` intervals
     // (0.5 s at 4 kHz).

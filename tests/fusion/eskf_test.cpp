@@ -88,6 +88,8 @@ TEST(EskfMath, SparseCovariancePropagationMatchesDenseProduct) {
   x.acc_bias_m_s2 = {0.1, -0.05, 0.02};
   x.acc_scale = {0.01, -0.02, 0.005};
   x.gyro_scale = {-0.01, 0.01, 0.02};
+  x.acc_cross_axis << 0.01, -0.005, 0.002, 0.015, -0.01, 0.003;
+  x.gyro_cross_axis << -0.004, 0.01, 0.006, -0.012, 0.002, 0.008;
   ImuInterval in;
   in.gyr_rad_s = {0.5, -1.0, 2.0};
   in.acc_m_s2 = {1.0, 2.0, 9.0};
@@ -124,6 +126,10 @@ TEST(EskfMath, SparseCovariancePropagationMatchesDenseProduct) {
   Phi.block<3, 3>(I::kTheta, I::kTheta) = quaternion_exp(-dt * w).toRotationMatrix();
   Phi.block<3, 3>(I::kTheta, I::kBg) = -Eigen::Matrix3d::Identity() * dt;
   Phi.block<3, 3>(I::kTheta, I::kGyroScale) = Eigen::Matrix3d(w_u.asDiagonal()) * dt;
+  const Eigen::Matrix<double, 3, 6> vma = R * cross_axis_jacobian(a_u) * dt;
+  Phi.block<3, 6>(I::kP, I::kAccCrossAxis) = 0.5 * dt * vma;
+  Phi.block<3, 6>(I::kV, I::kAccCrossAxis) = vma;
+  Phi.block<3, 6>(I::kTheta, I::kGyroCrossAxis) = cross_axis_jacobian(w_u) * dt;
   const EskfCovariance expected = Phi * P0 * Phi.transpose();
   EXPECT_LT((P - expected).cwiseAbs().maxCoeff(), 1e-15);
 }
