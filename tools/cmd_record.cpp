@@ -13,6 +13,7 @@
 // opened or written.
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -237,8 +238,11 @@ void run_record(const RecordOptions& o) {
     const tracker::RecorderProgress p = recorder->progress();
     if (p.imu == 0 && now - start > std::chrono::duration<double>(o.connect_timeout_s)) {
       exit_code = kExitNoDevice;
-      problem = "no IMU sample within " + std::to_string(o.connect_timeout_s) + " s (device " +
-                device_params.device + ", link " + protocol::to_string(tracker.stats().link) + ")";
+      char seconds[32];
+      std::snprintf(seconds, sizeof seconds, "%g", o.connect_timeout_s);
+      problem = std::string("no IMU sample within ") + seconds + " s (device " +
+                (device_params.device.empty() ? std::string("any free cube") : device_params.device) +
+                ", link " + protocol::to_string(tracker.stats().link) + ")";
       break;
     }
     if (now >= next_progress) {
@@ -259,8 +263,14 @@ void run_record(const RecordOptions& o) {
   } catch (const std::exception& e) {
     fail(kExitBadInput, e.what());
   }
+  if (written.counts.imu == 0) {
+    // Nothing was recorded: leave no session behind that looks like one.
+    std::error_code ec;
+    std::filesystem::remove_all(o.out, ec);
+    fail(problem.empty() ? kExitNoSamples : exit_code,
+         problem.empty() ? "no IMU sample was recorded" : problem);
+  }
   if (!problem.empty()) fail(exit_code, problem);
-  if (written.counts.imu == 0) fail(kExitNoSamples, "no IMU sample was recorded");
   const tracker::TrackerStats stats = tracker.stats();
   std::printf("recorded %s: %.1f s, %llu IMU samples, %llu force samples, %llu frames (%llu saved), "
               "%llu poses; world %s; dropped %llu\n",

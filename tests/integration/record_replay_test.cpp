@@ -214,6 +214,13 @@ TEST_F(RecordReplay, SeedModeAndBadArguments) {
   // Recording into a directory that holds files: refused.
   EXPECT_EQ(run("record --simulate rest --seconds 1 --out " + session().string() + " 2> " + err.string()), 4);
   EXPECT_THAT(slurp(err), testing::HasSubstr("not empty"));
+  // No cube answers: exit 2, why, and no empty session left behind.
+  const fs::path nowhere = *dir_ / "no_device";
+  EXPECT_EQ(run("record --device 02cbe0009999 --only-targets --target 127.0.0.1:9 --connect-timeout 1 --out " +
+                nowhere.string() + " 2> " + err.string()),
+            2);
+  EXPECT_THAT(slurp(err), testing::HasSubstr("no IMU sample within 1 s"));
+  EXPECT_FALSE(fs::exists(nowhere));
 }
 
 }  // namespace
