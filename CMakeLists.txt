@@ -27,6 +27,7 @@ set(CUBEXR_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 add_subdirectory(firmware)
 add_subdirectory(core)
 add_subdirectory(tools)
+add_subdirectory(driver)
 
 if(CUBEXR_BUILD_TESTS)
   enable_testing()

@@ -7,7 +7,7 @@
 #include "tests/runtime/api.hpp"
 #include "tests/runtime/guard.hpp"
 #include "tests/runtime/handles.hpp"
-#include "tests/runtime/loader_negotiation.hpp"
+#include "driver/loader_interfaces.hpp"
 
 namespace cubexr::test_runtime {
 namespace {

@@ -18,8 +18,10 @@
 #include <thread>
 #include <vector>
 
-#include "tests/runtime/loader_negotiation.hpp"
+#include "driver/loader_interfaces.hpp"
+#include "tests/support/loader_info.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/xr_struct.hpp"
 
 // Debian's loader 1.0.20 leaks a few objects per xrCreateInstance (seen under the asan preset,
 // every stack inside libopenxr_loader.so); LeakSanitizer reads this hook, other builds ignore it.
@@ -47,13 +49,7 @@ void use_test_runtime() {
   for (const char* v : kControlVariables) ::unsetenv(v);
 }
 
-// A zeroed OpenXR structure with its type tag set.
-template <typename T>
-T xr_struct(XrStructureType type) {
-  T s{};
-  s.type = type;
-  return s;
-}
+using cubexr::test::xr_struct;
 
 XrPath path(XrInstance instance, const char* text) {
   XrPath p = XR_NULL_PATH;
@@ -280,17 +276,7 @@ class DirectRuntime {
   DirectRuntime(const DirectRuntime&) = delete;
   DirectRuntime& operator=(const DirectRuntime&) = delete;
 
-  static XrNegotiateLoaderInfo loader_info() {
-    XrNegotiateLoaderInfo info{};
-    info.structType = XR_LOADER_INTERFACE_STRUCT_LOADER_INFO;
-    info.structVersion = XR_LOADER_INFO_STRUCT_VERSION;
-    info.structSize = sizeof(XrNegotiateLoaderInfo);
-    info.minInterfaceVersion = 1;
-    info.maxInterfaceVersion = XR_CURRENT_LOADER_RUNTIME_VERSION;
-    info.minApiVersion = XR_MAKE_VERSION(1, 0, 0);
-    info.maxApiVersion = XR_MAKE_VERSION(1, 0x3ff, 0xfff);
-    return info;
-  }
+  static XrNegotiateLoaderInfo loader_info() { return cubexr::test::loader_info(XR_CURRENT_LOADER_RUNTIME_VERSION); }
   static XrNegotiateRuntimeRequest request() {
     XrNegotiateRuntimeRequest r{};
     r.structType = XR_LOADER_INTERFACE_STRUCT_RUNTIME_REQUEST;

@@ -1,0 +1,57 @@
+#include "driver/layer_activation.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <system_error>
+
+namespace cubexr::driver {
+
+namespace {
+
+const char* non_empty_env(const char* name) {
+  const char* value = std::getenv(name);
+  return (value != nullptr && *value != '\0') ? value : nullptr;
+}
+
+}  // namespace
+
+std::string config_path_from_environment() {
+  if (const char* explicit_path = non_empty_env("CUBEXR_CONFIG")) return explicit_path;
+  if (const char* xdg = non_empty_env("XDG_CONFIG_HOME")) {
+    return (std::filesystem::path(xdg) / "cubexr" / "config.json").string();
+  }
+  if (const char* home = non_empty_env("HOME")) {
+    return (std::filesystem::path(home) / ".config" / "cubexr" / "config.json").string();
+  }
+  return {};
+}
+
+Activation resolve_activation() noexcept {
+  Activation activation;
+  try {
+    activation.config_path = config_path_from_environment();
+    if (activation.config_path.empty()) {
+      activation.pass_through_reason =
+          "no configuration: none of CUBEXR_CONFIG, XDG_CONFIG_HOME, HOME is set";
+      return activation;
+    }
+    std::error_code error;
+    activation.config_found = std::filesystem::is_regular_file(activation.config_path, error);
+    if (!activation.config_found) {
+      activation.pass_through_reason = "no configuration at '" + activation.config_path + "'";
+      return activation;
+    }
+    // The configuration exists. Reading it, starting the tracker and answering the cube's
+    // profile are the behaviour built on this foundation; this build does not host them.
+    activation.pass_through_reason = "configuration '" + activation.config_path +
+                                     "' found, but this build does not host the cube's "
+                                     "tracker and profile";
+  } catch (const std::exception& e) {
+    activation.pass_through_reason = std::string("cannot resolve the configuration: ") + e.what();
+  } catch (...) {
+    activation.pass_through_reason = "cannot resolve the configuration";
+  }
+  return activation;
+}
+
+}  // namespace cubexr::driver
