@@ -20,6 +20,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(jsoncpp REQUIRED)
+include(CubexrOpenXR)
 
 # Every include is spelled from the repository root: "core/protocol/...", "firmware/core/...".
 set(CUBEXR_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
@@ -42,3 +43,4 @@ if(CUBEXR_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+include(CubexrPackaging)

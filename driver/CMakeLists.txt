@@ -9,31 +9,28 @@
 # Headers only from the OpenXR SDK: a layer must not link the loader (it is loaded by it).
 include(GNUInstallDirs)
 
-find_package(OpenXR CONFIG QUIET)
-if(TARGET OpenXR::headers)
-  set(cubexr_layer_openxr_headers OpenXR::headers)
-else()
-  find_package(PkgConfig REQUIRED)
-  pkg_check_modules(OPENXR REQUIRED IMPORTED_TARGET openxr)
-  # The pkg-config target carries the loader's link flags too: take its include folders only.
-  add_library(cubexr_openxr_headers INTERFACE)
-  target_include_directories(cubexr_openxr_headers INTERFACE ${OPENXR_INCLUDE_DIRS})
-  set(cubexr_layer_openxr_headers cubexr_openxr_headers)
-endif()
 
 add_library(cubexr_layer_core STATIC
   binding_table.cpp
+  cube_hooks.cpp
   cube_layer.cpp
+  cube_profile.cpp
   dispatch.cpp
   extension_plan.cpp
   guard.cpp
+  hooks_factory.cpp
   intercepts.cpp
   layer_activation.cpp
+  layer_config.cpp
   layer_log.cpp
   time_converter.cpp
+  tracker_host.cpp
 )
 target_include_directories(cubexr_layer_core PUBLIC ${CUBEXR_ROOT})
-target_link_libraries(cubexr_layer_core PUBLIC ${cubexr_layer_openxr_headers} spdlog::spdlog
+# The configuration (layer_config) reads the tracker's, the camera's and the cube model's
+# parameters: the core libraries come in through it.
+target_link_libraries(cubexr_layer_core PUBLIC cubexr_openxr_headers cubexr_tracker
+                                               cubexr_vision JsonCpp::JsonCpp spdlog::spdlog
                                                Threads::Threads)
 target_compile_definitions(cubexr_layer_core PUBLIC XR_USE_TIMESPEC)
 set_target_properties(cubexr_layer_core PROPERTIES

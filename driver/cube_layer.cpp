@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <stdexcept>
 
 #include "driver/guard.hpp"
 #include "driver/layer_log.hpp"
@@ -21,7 +22,9 @@ CubeLayer::CubeLayer(InstanceRecord& owner, Registry& registry, std::unique_ptr<
       registry_(registry),
       hooks_(hooks ? std::move(hooks) : std::make_unique<PassThroughHooks>()),
       time_(owner.instance, owner.next.xrConvertTimespecTimeToTimeKHR,
-            owner.next.xrConvertTimeToTimespecTimeKHR) {}
+            owner.next.xrConvertTimeToTimespecTimeKHR) {
+  guarded("layer hooks", [&] { hooks_->on_layer_ready(*this); });
+}
 
 CubeLayer::~CubeLayer() = default;
 
@@ -401,6 +404,67 @@ XrResult CubeLayer::poll_event(XrEventDataBuffer* event) noexcept {
   return result;
 }
 
+namespace {
+
+// The two-call idiom of the OpenXR specification for a list the layer assembled.
+template <typename T>
+XrResult answer_list(const T* items, size_t n, uint32_t capacity, uint32_t* count, T* out) {
+  if (count == nullptr) return XR_ERROR_VALIDATION_FAILURE;
+  *count = static_cast<uint32_t>(n);
+  if (capacity == 0) return XR_SUCCESS;
+  if (capacity < n) return XR_ERROR_SIZE_INSUFFICIENT;
+  if (out == nullptr) return XR_ERROR_VALIDATION_FAILURE;
+  std::copy(items, items + n, out);
+  return XR_SUCCESS;
+}
+
+}  // namespace
+
+XrResult CubeLayer::enumerate_bound_sources_for_action(
+    XrSession session, const XrBoundSourcesForActionEnumerateInfo* info, uint32_t capacity,
+    uint32_t* count, XrPath* sources) noexcept {
+  // The runtime validates the call (and counts its own sources) first.
+  uint32_t runtime_count = 0;
+  const XrResult counted =
+      next().xrEnumerateBoundSourcesForAction(session, info, 0, &runtime_count, nullptr);
+  if (XR_FAILED(counted) || count == nullptr) {
+    return next().xrEnumerateBoundSourcesForAction(session, info, capacity, count, sources);
+  }
+  std::vector<XrPath> answer;
+  bool changed = false;
+  guarded("xrEnumerateBoundSourcesForAction", [&] {
+    std::vector<XrPath> runtime(runtime_count);
+    if (runtime_count > 0 &&
+        XR_FAILED(next().xrEnumerateBoundSourcesForAction(session, info, runtime_count,
+                                                          &runtime_count, runtime.data()))) {
+      return;  // the runtime's own answer below
+    }
+    runtime.resize(runtime_count);
+    changed = hooks_->bound_sources(session, info->action, runtime, answer);
+  });
+  if (!changed) {
+    return next().xrEnumerateBoundSourcesForAction(session, info, capacity, count, sources);
+  }
+  return answer_list(answer.data(), answer.size(), capacity, count, sources);
+}
+
+XrResult CubeLayer::get_input_source_localized_name(XrSession session,
+                                                    const XrInputSourceLocalizedNameGetInfo* info,
+                                                    uint32_t capacity, uint32_t* count,
+                                                    char* buffer) noexcept {
+  std::string name;
+  bool ours = false;
+  if (info != nullptr && info->type == XR_TYPE_INPUT_SOURCE_LOCALIZED_NAME_GET_INFO &&
+      info->whichComponents != 0 && count != nullptr) {
+    guarded("xrGetInputSourceLocalizedName",
+            [&] { ours = hooks_->input_source_name(session, *info, name); });
+  }
+  if (!ours) {
+    return next().xrGetInputSourceLocalizedName(session, info, capacity, count, buffer);
+  }
+  return answer_list(name.c_str(), name.size() + 1, capacity, count, buffer);
+}
+
 // ---- bookkeeping queries ---------------------------------------------------------------------
 
 std::optional<SessionRecord> CubeLayer::session(XrSession handle) const {
@@ -436,6 +500,15 @@ std::vector<XrSession> CubeLayer::sessions() const {
   std::vector<XrSession> out;
   out.reserve(sessions_.size());
   for (const auto& entry : sessions_) out.push_back(entry.first);
+  return out;
+}
+
+std::vector<ActionRecord> CubeLayer::actions_of(XrActionSet action_set) const {
+  std::lock_guard lock(state_mutex_);
+  std::vector<ActionRecord> out;
+  for (const auto& entry : actions_) {
+    if (entry.second.action_set == action_set) out.push_back(entry.second);
+  }
   return out;
 }
 

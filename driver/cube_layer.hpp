@@ -69,6 +69,14 @@ class CubeLayer {
   XrResult get_current_interaction_profile(XrSession session, XrPath top_level_user_path,
                                            XrInteractionProfileState* state) noexcept;
   XrResult poll_event(XrEventDataBuffer* event) noexcept;
+  XrResult enumerate_bound_sources_for_action(XrSession session,
+                                              const XrBoundSourcesForActionEnumerateInfo* info,
+                                              uint32_t capacity, uint32_t* count,
+                                              XrPath* sources) noexcept;
+  XrResult get_input_source_localized_name(XrSession session,
+                                           const XrInputSourceLocalizedNameGetInfo* info,
+                                           uint32_t capacity, uint32_t* count,
+                                           char* buffer) noexcept;
 
   // Bookkeeping, for the hooks and the tests: copies, any thread.
   std::optional<SessionRecord> session(XrSession handle) const;
@@ -76,6 +84,7 @@ class CubeLayer {
   std::optional<ActionSetRecord> action_set(XrActionSet handle) const;
   std::optional<ActionRecord> action(XrAction handle) const;
   std::vector<XrSession> sessions() const;
+  std::vector<ActionRecord> actions_of(XrActionSet action_set) const;
   BindingTable bindings() const;
 
   XrInstance instance() const { return owner_.instance; }

@@ -130,6 +130,21 @@ XrResult XRAPI_CALL intercept_xrPollEvent(XrInstance instance, XrEventDataBuffer
   CUBEXR_FORWARD(instance(instance), poll_event(event), xrPollEvent, instance, event);
 }
 
+XrResult XRAPI_CALL intercept_xrEnumerateBoundSourcesForAction(
+    XrSession session, const XrBoundSourcesForActionEnumerateInfo* info, uint32_t capacity,
+    uint32_t* count, XrPath* sources) noexcept {
+  CUBEXR_FORWARD(owner(session),
+                 enumerate_bound_sources_for_action(session, info, capacity, count, sources),
+                 xrEnumerateBoundSourcesForAction, session, info, capacity, count, sources);
+}
+XrResult XRAPI_CALL intercept_xrGetInputSourceLocalizedName(
+    XrSession session, const XrInputSourceLocalizedNameGetInfo* info, uint32_t capacity,
+    uint32_t* count, char* buffer) noexcept {
+  CUBEXR_FORWARD(owner(session),
+                 get_input_source_localized_name(session, info, capacity, count, buffer),
+                 xrGetInputSourceLocalizedName, session, info, capacity, count, buffer);
+}
+
 #undef CUBEXR_FORWARD
 
 struct Intercept {
@@ -165,6 +180,8 @@ const Intercept kIntercepts[] = {
     CUBEXR_INTERCEPT(xrLocateSpace),
     CUBEXR_INTERCEPT(xrGetCurrentInteractionProfile),
     CUBEXR_INTERCEPT(xrPollEvent),
+    CUBEXR_INTERCEPT(xrEnumerateBoundSourcesForAction),
+    CUBEXR_INTERCEPT(xrGetInputSourceLocalizedName),
 };
 
 #undef CUBEXR_INTERCEPT

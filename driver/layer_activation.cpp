@@ -41,11 +41,8 @@ Activation resolve_activation() noexcept {
       activation.pass_through_reason = "no configuration at '" + activation.config_path + "'";
       return activation;
     }
-    // The configuration exists. Reading it, starting the tracker and answering the cube's
-    // profile are the behaviour built on this foundation; this build does not host them.
-    activation.pass_through_reason = "configuration '" + activation.config_path +
-                                     "' found, but this build does not host the cube's "
-                                     "tracker and profile";
+    // The configuration exists: reading it is the behaviour's (hooks_factory.hpp), which
+    // passes through after logging what is wrong with it.
   } catch (const std::exception& e) {
     activation.pass_through_reason = std::string("cannot resolve the configuration: ") + e.what();
   } catch (...) {

@@ -14,6 +14,7 @@
 #include "driver/dispatch.hpp"
 #include "driver/extension_plan.hpp"
 #include "driver/guard.hpp"
+#include "driver/hooks_factory.hpp"
 #include "driver/intercepts.hpp"
 #include "driver/layer_activation.hpp"
 #include "driver/layer_identity.hpp"
@@ -89,17 +90,15 @@ bool record_instance(XrInstance instance, const XrInstanceCreateInfo& info,
                                       record->next))) {
       throw std::runtime_error("the next layer lacks xrDestroyInstance");
     }
-    const Activation activation = resolve_activation();
-    // The behaviour (the cube's profile and emulation) plugs in here through LayerHooks; until
-    // the configuration, the device and the tracker are there, the layer passes through.
-    std::unique_ptr<LayerHooks> hooks = std::make_unique<PassThroughHooks>();
+    // The behaviour plugs in here through LayerHooks: the cube's with a readable
+    // configuration, pass-through otherwise (hooks_factory.hpp).
+    HooksChoice choice = make_layer_hooks(resolve_activation());
     InstanceRecord& raw = *record;
-    record->layer = std::make_unique<CubeLayer>(raw, Registry::get(), std::move(hooks));
+    record->layer = std::make_unique<CubeLayer>(raw, Registry::get(), std::move(choice.hooks));
     Registry::get().add_instance(std::move(record));
     spdlog::logger& log = layer_log();
     log.info("instance {}: {} (time conversion {})", static_cast<const void*>(instance),
-             activation.active() ? std::string("active")
-                                 : "passing everything through: " + activation.pass_through_reason,
+             choice.description,
              raw.timespec_enabled_below
                  ? (raw.timespec_added_by_layer
                         ? (plan.speculative ? "enabled by the layer, unasked runtime"

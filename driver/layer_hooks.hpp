@@ -18,15 +18,24 @@
 
 #include <openxr/openxr.h>
 
+#include <string>
+#include <vector>
+
 #include "driver/binding_table.hpp"
 #include "driver/handle_records.hpp"
 
 namespace cubexr::driver {
 
+class CubeLayer;
+
 class LayerHooks {
  public:
   virtual ~LayerHooks() = default;
   virtual const char* name() const = 0;
+
+  // Once, when the CubeLayer that calls these hooks is complete: the bookkeeping, the next
+  // layer's dispatch table and the time conversion are reached through it.
+  virtual void on_layer_ready(CubeLayer& /*layer*/) {}
 
   // Before a suggestion goes down: true keeps it from the runtime (the layer answers XR_SUCCESS
   // and records it as kept_from_runtime): a profile the behaviour answers itself.
@@ -58,6 +67,21 @@ class LayerHooks {
                                                      XrPath /*top_level_user_path*/,
                                                      XrInteractionProfileState& /*state*/,
                                                      XrResult& /*result*/) {}
+
+  // Cold path. The sources of `action` given the runtime's: true when the behaviour changes
+  // them (`sources` is then the whole answer); false: the runtime's answer stands.
+  virtual bool bound_sources(XrSession /*session*/, XrAction /*action*/,
+                             const std::vector<XrPath>& /*runtime_sources*/,
+                             std::vector<XrPath>& /*sources*/) {
+    return false;
+  }
+  // Cold path. The name of a source the behaviour answers (one of its bound sources); false:
+  // the runtime names it.
+  virtual bool input_source_name(XrSession /*session*/,
+                                 const XrInputSourceLocalizedNameGetInfo& /*info*/,
+                                 std::string& /*name*/) {
+    return false;
+  }
 
   // Before xrPollEvent goes down: true when the behaviour delivers an event of its own (e.g.
   // XrEventDataInteractionProfileChanged) in `event`; the runtime's events wait for the next

@@ -13,6 +13,7 @@ add_library(cubexr_tools STATIC
   cmd_discover.cpp
   cmd_markers.cpp
   cmd_record.cpp
+  cmd_register_camera.cpp
   cmd_render.cpp
   cmd_replay.cpp
   cmd_sim.cpp
@@ -33,3 +34,4 @@ cubexr_warnings(cubexr_tools)
 add_executable(cubexr main.cpp)
 target_link_libraries(cubexr PRIVATE cubexr_tools)
 cubexr_warnings(cubexr)
+add_subdirectory(probe)

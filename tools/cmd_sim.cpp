@@ -35,6 +35,11 @@ struct SimOptions {
   double seconds = 0;
   bool imu_missing = false;
   bool mag_missing = false;
+  // Rests, so that a tracker started at any time finds one to align its world with gravity in
+  // (tracker.hpp): still at the start, then pause_for_s still after every pause_every_s of motion.
+  double hold_s = 3.0;
+  double pause_every_s = 10.0;  // 0: never pause
+  double pause_for_s = 2.5;
   // The simulated camera (first cube only): MJPEG over HTTP, as a phone used as a camera.
   int camera_port = -1;  // < 0: no camera; 0: an ephemeral port
   double camera_fps = 30.0;
@@ -83,6 +88,9 @@ class CameraServer {
   std::thread thread_;
 };
 
+// Two 1 s ramps (SimulatedCube, pausing_motion.hpp) must fit in a move segment.
+constexpr double kMinPauseEvery_s = 2.0;
+
 int run_sim(const SimOptions& o) {
   const auto id = protocol::parse_device_id(o.id);
   if (!id) {
@@ -96,6 +104,13 @@ int run_sim(const SimOptions& o) {
     std::fprintf(stderr, "cubexr sim: --bind '%s': %s\n", o.bind.c_str(), error.c_str());
     return 2;
   }
+  if (o.pause_every_s != 0.0 && o.pause_every_s < kMinPauseEvery_s) {
+    std::fprintf(stderr,
+                 "cubexr sim: --pause-every %g: must be 0 (never pause) or >= %g s (the cube eases "
+                 "out of and into each rest over 1 s)\n",
+                 o.pause_every_s, kMinPauseEvery_s);
+    return 2;
+  }
   install_interrupt_handler();
   std::vector<std::unique_ptr<fwhost::SimulatedDevice>> devices;
   for (int i = 0; i < o.count; ++i) {
@@ -107,6 +122,9 @@ int run_sim(const SimOptions& o) {
     p.cube.motion = o.motion;
     p.cube.seed = o.seed + static_cast<uint64_t>(i);
     p.cube.grip = o.grip;
+    p.cube.start_hold_s = o.hold_s;
+    p.cube.pause_every_s = o.pause_every_s;
+    p.cube.pause_for_s = o.pause_for_s;
     p.imu_missing = o.imu_missing;
     p.mag_missing = o.mag_missing;
     p.name = "cubexr-sim-" + std::to_string(i);
@@ -121,6 +139,14 @@ int run_sim(const SimOptions& o) {
                 devices.back()->id_string().c_str(),
                 protocol::to_string({bind->ip, devices.back()->port()}).c_str(), o.motion.c_str(),
                 static_cast<unsigned long long>(p.cube.seed), o.grip.c_str(), o.rate_hz);
+    if (i == 0) {
+      if (o.pause_every_s > 0.0 && o.pause_for_s > 0.0) {
+        std::printf("  still for %g s, then %g s still after every %g s of motion\n", o.hold_s,
+                    o.pause_for_s, o.pause_every_s);
+      } else {
+        std::printf("  still for %g s, then moving without pauses\n", o.hold_s);
+      }
+    }
   }
   std::unique_ptr<CameraServer> camera;
   if (o.camera_port >= 0 && !devices.empty()) {
@@ -196,6 +222,18 @@ void register_sim(CLI::App& app) {
   cmd->add_option("--intrinsics", opts->intrinsics_path, "Simulated camera intrinsics (OpenCV YAML)")
       ->capture_default_str();
   cmd->add_option("--cube", opts->cube_path, "Cube model of the simulated cube (JSON)")
+      ->capture_default_str();
+  cmd->add_option("--hold", opts->hold_s, "The cube lies still this long first (s)")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  cmd->add_option("--pause-every", opts->pause_every_s,
+                  "Seconds of motion between rests, each eased in and out over 1 s "
+                  "(0 = never pause, else >= 2)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  cmd->add_option("--pause-for", opts->pause_for_s,
+                  "Seconds the cube lies still at each rest (the tracker needs >= 0.5 s)")
+      ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   cmd->add_flag("--imu-missing", opts->imu_missing, "Simulate an MPU-9250 that does not answer");
   cmd->add_flag("--mag-missing", opts->mag_missing, "Simulate a missing AK8963");

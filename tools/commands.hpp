@@ -96,6 +96,10 @@ void register_record(CLI::App& app);
 //               (tools/cmd_replay.cpp)
 void register_replay(CLI::App& app);
 
+// cubexr register-camera --pairs PAIRS.csv [--offset X,Y,Z] [--config CONFIG.json --write] [--json]
+//               (tools/cmd_register_camera.cpp; exit 1 when the pairs do not determine T_S_C)
+void register_register_camera(CLI::App& app);
+
 // Sends the default logger's output to stderr when it writes to stdout, so that stdout carries
 // only the command's data (tables, JSON lines). Keeps the logger's level.
 void keep_stdout_for_data();

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   cubexr::tools::register_camsim(app);
   cubexr::tools::register_record(app);
   cubexr::tools::register_replay(app);
+  cubexr::tools::register_register_camera(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

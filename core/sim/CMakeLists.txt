@@ -7,6 +7,7 @@ add_library(cubexr_sim STATIC
   named_motions.cpp
   scripted_motion.cpp
   eased_start_motion.cpp
+  pausing_motion.cpp
   imu_error_model.cpp
   imu_simulator.cpp
   grip_profile.cpp

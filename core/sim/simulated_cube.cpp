@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "core/sim/eased_start_motion.hpp"
+#include "core/sim/pausing_motion.hpp"
 #include "core/sim/rng.hpp"
 
 namespace cubexr::sim {
@@ -18,14 +19,26 @@ GripProfile::Params grip_params_for(const SimulatedCube::Params& params) {
   return p;
 }
 
+// The named motion, with its pauses inside the eased start: the start's rest lasts exactly
+// start_hold_s of wall time, and the pause pattern begins when the cube first moves.
+std::unique_ptr<Motion> make_cube_motion(const SimulatedCube::Params& params) {
+  std::unique_ptr<Motion> motion = make_motion(params.motion, params.seed);
+  // Negative values reach PausingMotion and throw there.
+  if (params.pause_every_s != 0.0 && params.pause_for_s != 0.0) {
+    motion = std::make_unique<PausingMotion>(
+        std::move(motion), PausingMotion::Params{params.pause_every_s, params.pause_for_s, 1.0});
+  }
+  if (params.start_hold_s > 0.0) {
+    motion = std::make_unique<EasedStartMotion>(std::move(motion),
+                                                EasedStartMotion::Params{params.start_hold_s, 1.0});
+  }
+  return motion;
+}
+
 }  // namespace
 
 SimulatedCube::SimulatedCube(const Params& params)
-    : SimulatedCube(params, params.start_hold_s > 0.0
-                                ? std::make_unique<EasedStartMotion>(
-                                      make_motion(params.motion, params.seed),
-                                      EasedStartMotion::Params{params.start_hold_s, 1.0})
-                                : make_motion(params.motion, params.seed)) {}
+    : SimulatedCube(params, make_cube_motion(params)) {}
 
 SimulatedCube::SimulatedCube(const Params& params, std::unique_ptr<Motion> motion)
     : params_(params),

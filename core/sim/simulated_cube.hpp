@@ -36,6 +36,11 @@ class SimulatedCube {
     // > 0: the cube lies still at the motion's start pose this long, then eases into the motion
     // over 1 s (eased_start_motion.hpp), as a session starts with the cube put down in view.
     double start_hold_s = 0.0;
+    // > 0: after the start the cube comes to rest now and then: pause_every_s of motion, then
+    // pause_for_s still, repeating (pausing_motion.hpp, 1 s ramps, so pause_every_s >= 2), as a
+    // user puts the cube down from time to time. 0: it never pauses.
+    double pause_every_s = 0.0;
+    double pause_for_s = 2.5;
     uint64_t seed = 1;
     std::string grip = "squeeze";  // a name of GripProfile::names()
     Eigen::Isometry3d T_B_I = Eigen::Isometry3d::Identity();
@@ -48,7 +53,7 @@ class SimulatedCube {
     double aux_voltage_v = 1.6;
   };
 
-  // Throws std::invalid_argument for an unknown motion or grip name.
+  // Throws std::invalid_argument for an unknown motion or grip name, or bad pause parameters.
   explicit SimulatedCube(const Params& params);
   // Takes `motion` instead of a named one (e.g. a ScriptedMotion); params.motion is ignored.
   SimulatedCube(const Params& params, std::unique_ptr<Motion> motion);

@@ -9,6 +9,7 @@ add_library(cubexr_tracker STATIC
   session_format.cpp
   session_recorder.cpp
   session_replay.cpp
+  camera_registration.cpp
 )
 target_include_directories(cubexr_tracker PUBLIC ${CUBEXR_ROOT})
 target_link_libraries(cubexr_tracker

@@ -36,3 +36,8 @@ add_dependencies(cubexr_record_replay_test cubexr)
 cubexr_warnings(cubexr_record_replay_test)
 gtest_discover_tests(cubexr_record_replay_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration
   RUN_SERIAL TRUE FIXTURES_REQUIRED record_replay TIMEOUT 300)
+
+# `cubexr register-camera` in-process: PAIRS.csv → T_S_C, written into a configuration.
+cubexr_add_test(cubexr_register_camera_cli_test
+  SOURCES register_camera_cli_test.cpp
+  LIBS cubexr_tools JsonCpp::JsonCpp LABELS unit)

@@ -11,8 +11,13 @@
 #                             reaches the runtime
 cubexr_add_test(cubexr_layer_unit_test
   SOURCES handle_map_test.cpp binding_table_test.cpp extension_plan_test.cpp cube_layer_test.cpp
-          layer_activation_test.cpp
+          fake_next_layer.cpp cube_hooks_test.cpp cube_profile_test.cpp
+          layer_activation_test.cpp layer_config_test.cpp
   LIBS cubexr_layer_core LABELS unit)
+# layer_config_test: the documented default configuration (manifest/config-default.json) and the
+# default camera intrinsics and cube model it is checked against.
+target_compile_definitions(cubexr_layer_unit_test PRIVATE
+  CUBEXR_MANIFEST_DIR="${CUBEXR_ROOT}/manifest")
 
 cubexr_add_test(cubexr_layer_entry_test
   SOURCES layer_entry_test.cpp
@@ -46,18 +51,10 @@ if(NOT CUBEXR_TEST_RUNTIME_MANIFEST)
   return()
 endif()
 
-find_package(OpenXR CONFIG QUIET)
-if(TARGET OpenXR::openxr_loader)
-  set(cubexr_layer_test_loader OpenXR::openxr_loader)
-else()
-  find_package(PkgConfig REQUIRED)
-  pkg_check_modules(OPENXR_LOADER REQUIRED IMPORTED_TARGET openxr)
-  set(cubexr_layer_test_loader PkgConfig::OPENXR_LOADER)
-endif()
 
 cubexr_add_test(cubexr_layer_loader_test SERIAL
   SOURCES layer_loader_test.cpp
-  LIBS cubexr_layer_core ${cubexr_layer_test_loader} ${CMAKE_DL_LIBS} Threads::Threads
+  LIBS cubexr_layer_core cubexr_openxr_loader ${CMAKE_DL_LIBS} Threads::Threads
   LABELS integration)
 target_compile_definitions(cubexr_layer_loader_test PRIVATE
   CUBEXR_LAYER_LIBRARY="$<TARGET_FILE:cubexr_layer>"

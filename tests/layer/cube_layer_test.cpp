@@ -12,126 +12,16 @@
 #include <string>
 
 #include "driver/intercepts.hpp"
+#include "tests/layer/fake_next_layer.hpp"
 #include "tests/support/xr_struct.hpp"
 
 namespace cubexr::driver {
 namespace {
 
 using cubexr::test::xr_struct;
-
-// ---- the fake next layer ---------------------------------------------------------------------
-
-struct Fake {
-  uint64_t next_handle = 0x7f0000010000ULL;
-  XrResult suggest_result = XR_SUCCESS;
-  int suggest_calls = 0;
-  int sync_calls = 0;
-  int destroy_instance_calls = 0;
-  std::map<XrPath, std::string> paths;
-
-  template <typename H>
-  H make() {
-    next_handle += 0x40;
-    return reinterpret_cast<H>(static_cast<uintptr_t>(next_handle));
-  }
-};
-Fake g_fake;
-
-XrResult XRAPI_CALL fake_create_session(XrInstance, const XrSessionCreateInfo*, XrSession* s) {
-  *s = g_fake.make<XrSession>();
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_destroy(XrSession) {
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_destroy_space(XrSpace) {
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_destroy_set(XrActionSet) {
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_destroy_action(XrAction) {
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_destroy_instance(XrInstance) {
-  ++g_fake.destroy_instance_calls;
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_create_reference_space(XrSession, const XrReferenceSpaceCreateInfo*,
-                                                XrSpace* space) {
-  *space = g_fake.make<XrSpace>();
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_create_action_space(XrSession, const XrActionSpaceCreateInfo*,
-                                             XrSpace* space) {
-  *space = g_fake.make<XrSpace>();
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_create_action_set(XrInstance, const XrActionSetCreateInfo*,
-                                           XrActionSet* set) {
-  *set = g_fake.make<XrActionSet>();
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_create_action(XrActionSet, const XrActionCreateInfo*, XrAction* action) {
-  *action = g_fake.make<XrAction>();
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_suggest(XrInstance, const XrInteractionProfileSuggestedBinding*) {
-  ++g_fake.suggest_calls;
-  return g_fake.suggest_result;
-}
-XrResult XRAPI_CALL fake_attach(XrSession, const XrSessionActionSetsAttachInfo*) {
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_sync(XrSession, const XrActionsSyncInfo*) {
-  ++g_fake.sync_calls;
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_pose_state(XrSession, const XrActionStateGetInfo*,
-                                    XrActionStatePose* state) {
-  state->isActive = XR_FALSE;
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_locate(XrSpace, XrSpace, XrTime, XrSpaceLocation* location) {
-  location->locationFlags = XR_SPACE_LOCATION_ORIENTATION_VALID_BIT;
-  location->pose.position = {1.0f, 2.0f, 3.0f};
-  return XR_SUCCESS;
-}
-XrResult XRAPI_CALL fake_poll(XrInstance, XrEventDataBuffer*) {
-  return XR_EVENT_UNAVAILABLE;
-}
-XrResult XRAPI_CALL fake_path_to_string(XrInstance, XrPath path, uint32_t capacity, uint32_t* count,
-                                        char* buffer) {
-  const auto it = g_fake.paths.find(path);
-  if (it == g_fake.paths.end()) return XR_ERROR_PATH_INVALID;
-  *count = static_cast<uint32_t>(it->second.size() + 1);
-  if (capacity == 0) return XR_SUCCESS;
-  if (capacity < *count) return XR_ERROR_SIZE_INSUFFICIENT;
-  std::memcpy(buffer, it->second.c_str(), *count);
-  return XR_SUCCESS;
-}
-
-DispatchTable fake_table() {
-  DispatchTable t;
-  t.xrDestroyInstance = fake_destroy_instance;
-  t.xrCreateSession = fake_create_session;
-  t.xrDestroySession = fake_destroy;
-  t.xrCreateReferenceSpace = fake_create_reference_space;
-  t.xrCreateActionSpace = fake_create_action_space;
-  t.xrDestroySpace = fake_destroy_space;
-  t.xrCreateActionSet = fake_create_action_set;
-  t.xrDestroyActionSet = fake_destroy_set;
-  t.xrCreateAction = fake_create_action;
-  t.xrDestroyAction = fake_destroy_action;
-  t.xrSuggestInteractionProfileBindings = fake_suggest;
-  t.xrAttachSessionActionSets = fake_attach;
-  t.xrSyncActions = fake_sync;
-  t.xrGetActionStatePose = fake_pose_state;
-  t.xrLocateSpace = fake_locate;
-  t.xrPollEvent = fake_poll;
-  t.xrPathToString = fake_path_to_string;
-  return t;
-}
+using test::fake_table;
+using test::g_fake;
+using test::LayerFixture;
 
 // ---- hooks used by the tests -----------------------------------------------------------------
 
@@ -170,66 +60,7 @@ class CubeProfileHooks final : public LayerHooks {
   int pending_events = 1;
 };
 
-// ---- fixture ---------------------------------------------------------------------------------
-
-constexpr XrPath kSimple = 100, kCube = 200, kGripRight = 10, kSelectRight = 11;
-
-class CubeLayerTest : public ::testing::Test {
- protected:
-  void make(std::unique_ptr<LayerHooks> hooks) {
-    g_fake = Fake{};
-    g_fake.paths = {{kSimple, "/interaction_profiles/khr/simple_controller"},
-                    {kCube, "/interaction_profiles/cubexr/instrumented_cube"},
-                    {kGripRight, "/user/hand/right/input/grip/pose"},
-                    {kSelectRight, "/user/hand/right/input/select/click"}};
-    instance_ =
-        reinterpret_cast<XrInstance>(static_cast<uintptr_t>(0x5a5a0000ULL + counter_++ * 64));
-    auto record = std::make_unique<InstanceRecord>();
-    record->instance = instance_;
-    record->next = fake_table();
-    InstanceRecord& raw = *record;
-    record->layer = std::make_unique<CubeLayer>(raw, Registry::get(), std::move(hooks));
-    record_ = Registry::get().add_instance(std::move(record));
-  }
-  void TearDown() override {
-    if (record_ != nullptr) Registry::get().remove_instance(instance_);
-  }
-  CubeLayer& layer() { return *record_->layer; }
-
-  XrSession create_session() {
-    XrSessionCreateInfo info{XR_TYPE_SESSION_CREATE_INFO, nullptr, 0, 7};
-    XrSession session = XR_NULL_HANDLE;
-    EXPECT_EQ(layer().create_session(&info, &session), XR_SUCCESS);
-    return session;
-  }
-  XrActionSet create_set() {
-    XrActionSetCreateInfo info{XR_TYPE_ACTION_SET_CREATE_INFO, nullptr, "gameplay", "Gameplay", 3};
-    XrActionSet set = XR_NULL_HANDLE;
-    EXPECT_EQ(layer().create_action_set(&info, &set), XR_SUCCESS);
-    return set;
-  }
-  XrAction create_action(XrActionSet set, const char* name, XrActionType type) {
-    auto info = xr_struct<XrActionCreateInfo>(XR_TYPE_ACTION_CREATE_INFO);
-    std::strcpy(info.actionName, name);
-    std::strcpy(info.localizedActionName, name);
-    info.actionType = type;
-    XrAction action = XR_NULL_HANDLE;
-    EXPECT_EQ(layer().create_action(set, &info, &action), XR_SUCCESS);
-    return action;
-  }
-  XrResult suggest(XrPath profile, std::vector<XrActionSuggestedBinding> bindings) {
-    auto s = xr_struct<XrInteractionProfileSuggestedBinding>(
-        XR_TYPE_INTERACTION_PROFILE_SUGGESTED_BINDING);
-    s.interactionProfile = profile;
-    s.countSuggestedBindings = static_cast<uint32_t>(bindings.size());
-    s.suggestedBindings = bindings.data();
-    return layer().suggest_interaction_profile_bindings(&s);
-  }
-
-  static inline uint64_t counter_ = 0;
-  XrInstance instance_ = XR_NULL_HANDLE;
-  InstanceRecord* record_ = nullptr;
-};
+class CubeLayerTest : public LayerFixture {};
 
 TEST_F(CubeLayerTest, RecordsHandlesAndRegistersThemToTheInstance) {
   make(std::make_unique<PassThroughHooks>());

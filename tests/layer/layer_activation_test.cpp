@@ -9,36 +9,13 @@
 #include <string>
 
 #include "driver/layer_log.hpp"
+#include "tests/support/scoped_env.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace cubexr::driver {
 namespace {
 
-// Sets one variable for a scope.
-class EnvVar {
- public:
-  EnvVar(const char* name, const char* value) : name_(name) {
-    if (const char* old = std::getenv(name)) old_ = old, had_ = true;
-    if (value != nullptr) {
-      setenv(name, value, 1);
-    } else {
-      unsetenv(name);
-    }
-  }
-  ~EnvVar() {
-    if (had_) {
-      setenv(name_.c_str(), old_.c_str(), 1);
-    } else {
-      unsetenv(name_.c_str());
-    }
-  }
-  EnvVar(const EnvVar&) = delete;
-  EnvVar& operator=(const EnvVar&) = delete;
-
- private:
-  std::string name_, old_;
-  bool had_ = false;
-};
+using cubexr::test::EnvVar;
 
 TEST(LayerActivation, ConfigurationPathFollowsTheEnvironment) {
   EnvVar home("HOME", "/home/someone");
@@ -74,9 +51,9 @@ TEST(LayerActivation, PassesThroughAndSaysWhy) {
     EnvVar config("CUBEXR_CONFIG", dir.file("config.json").c_str());
     const Activation a = resolve_activation();
     EXPECT_TRUE(a.config_found);
-    // This build hosts no tracker: it still passes through, and says so.
-    EXPECT_FALSE(a.active());
-    EXPECT_NE(a.pass_through_reason.find("config.json"), std::string::npos);
+    // Found: active (whether it reads well is the behaviour's business, hooks_factory).
+    EXPECT_TRUE(a.active());
+    EXPECT_EQ(a.config_path, dir.file("config.json"));
   }
   {
     EnvVar config("CUBEXR_CONFIG", nullptr);

@@ -1,15 +1,5 @@
 # The headless test runtime: a shared library the real Khronos loader loads through XR_RUNTIME_JSON,
 # plus the manifest that points at it. See README.md for its behaviour and the control variables.
-find_package(OpenXR CONFIG QUIET)
-if(TARGET OpenXR::openxr_loader)
-  set(cubexr_openxr_loader OpenXR::openxr_loader)
-  set(cubexr_openxr_headers OpenXR::headers)
-else()
-  find_package(PkgConfig REQUIRED)
-  pkg_check_modules(OPENXR REQUIRED IMPORTED_TARGET openxr)
-  set(cubexr_openxr_loader PkgConfig::OPENXR)
-  set(cubexr_openxr_headers PkgConfig::OPENXR)
-endif()
 
 add_library(cubexr_test_runtime SHARED
   runtime_entry.cpp
@@ -26,7 +16,7 @@ add_library(cubexr_test_runtime SHARED
   simulated_controller.cpp)
 target_include_directories(cubexr_test_runtime PRIVATE ${CUBEXR_ROOT})
 # Headers only: the runtime is loaded by the loader and must not link it.
-target_link_libraries(cubexr_test_runtime PRIVATE ${cubexr_openxr_headers} Eigen3::Eigen Threads::Threads)
+target_link_libraries(cubexr_test_runtime PRIVATE cubexr_openxr_headers Eigen3::Eigen Threads::Threads)
 target_compile_definitions(cubexr_test_runtime PRIVATE XR_USE_TIMESPEC)
 # Only xrNegotiateLoaderRuntimeInterface is exported; everything else is reached through the
 # xrGetInstanceProcAddr it hands to the loader.
@@ -51,7 +41,7 @@ set(CUBEXR_TEST_RUNTIME_EMPTY_DIR ${CMAKE_CURRENT_BINARY_DIR}/empty_layer_dir)
 file(MAKE_DIRECTORY ${CUBEXR_TEST_RUNTIME_EMPTY_DIR})
 
 cubexr_add_test(test_runtime SOURCES runtime_test.cpp
-  LIBS ${cubexr_openxr_loader} ${CMAKE_DL_LIBS})
+  LIBS cubexr_openxr_loader ${CMAKE_DL_LIBS})
 target_include_directories(test_runtime PRIVATE ${CUBEXR_ROOT})
 target_compile_definitions(test_runtime PRIVATE
   XR_USE_TIMESPEC

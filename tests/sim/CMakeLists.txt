@@ -10,3 +10,9 @@ cubexr_add_test(cubexr_sim_test
     simulated_cube_test.cpp
   LIBS cubexr_sim
   LABELS unit)
+
+# The pausing wrapper on its own (it also plugs into SimulatedCube: `cubexr sim --pause-every`).
+cubexr_add_test(cubexr_pausing_motion_test
+  SOURCES pausing_motion_test.cpp
+  LIBS cubexr_sim
+  LABELS unit)

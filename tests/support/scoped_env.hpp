@@ -41,4 +41,15 @@ class ScopedEnv {
   std::map<std::string, std::optional<std::string>> saved_;
 };
 
+// One variable set (or, with nullptr, unset) for the life of the object.
+class EnvVar {
+ public:
+  EnvVar(const char* name, const char* value) {
+    env_.set(name, value != nullptr ? std::optional<std::string>(value) : std::nullopt);
+  }
+
+ private:
+  ScopedEnv env_;
+};
+
 }  // namespace cubexr::test

@@ -14,3 +14,7 @@ cubexr_add_test(cubexr_tracker_loopback_test SERIAL
 cubexr_add_test(cubexr_tracker_alloc_test
   SOURCES tracker_alloc_test.cpp
   LIBS cubexr_tracker LABELS unit)
+# The camera's registration in the XR space (T_S_C) from matched points.
+cubexr_add_test(cubexr_camera_registration_test
+  SOURCES camera_registration_test.cpp
+  LIBS cubexr_tracker LABELS unit)

@@ -1,0 +1,48 @@
+#include "driver/hooks_factory.hpp"
+
+#include <exception>
+#include <utility>
+
+#include "driver/cube_hooks.hpp"
+#include "driver/layer_config.hpp"
+#include "driver/layer_log.hpp"
+#include "driver/tracker_host.hpp"
+
+namespace cubexr::driver {
+namespace {
+
+HooksChoice pass_through(std::string why) {
+  return {std::make_unique<PassThroughHooks>(), "passing everything through: " + std::move(why)};
+}
+
+}  // namespace
+
+HooksChoice make_layer_hooks(const Activation& activation) noexcept {
+  try {
+    if (!activation.active()) return pass_through(activation.pass_through_reason);
+    const LayerConfig config = load_layer_config(activation.config_path);
+    configure_log({config.log_level, config.log_file});
+    CubeHooksParams params;
+    params.hand_path = std::string("/user/hand/") + to_string(config.hand);
+    params.emulated_profiles = config.emulated_profiles;
+    params.registration_space = config.reference_space == RegistrationSpace::kStage
+                                    ? XR_REFERENCE_SPACE_TYPE_STAGE
+                                    : XR_REFERENCE_SPACE_TYPE_LOCAL;
+    params.T_S_C = config.T_S_C;
+    params.force_full_scale_n = config.tracker.grip.full_scale_n;
+    auto host = std::make_shared<TrackerHost>([config] { return make_tracker(config); });
+    HooksChoice choice;
+    choice.description = "active: configuration '" + activation.config_path + "', " +
+                         params.hand_path + ", camera " +
+                         (config.camera_source.empty() ? std::string("none")
+                                                       : "'" + config.camera_source + "'");
+    choice.hooks = std::make_unique<CubeHooks>(std::move(params), std::move(host));
+    return choice;
+  } catch (const std::exception& e) {
+    return pass_through(e.what());
+  } catch (...) {
+    return pass_through("the configuration could not be read");
+  }
+}
+
+}  // namespace cubexr::driver
