@@ -19,6 +19,7 @@ packages=(
   libbenchmark-dev                     # benchmarks
   libcli11-dev                         # command line
   libspdlog-dev                        # logging
+  shellcheck                           # lint of installer/install.sh (a test)
 )
 
 if [[ "${1:-}" == "--list" ]]; then
