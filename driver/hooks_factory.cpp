@@ -3,6 +3,7 @@
 #include <exception>
 #include <utility>
 
+#include "core/protocol/core_log.hpp"
 #include "driver/cube_hooks.hpp"
 #include "driver/layer_config.hpp"
 #include "driver/layer_log.hpp"
@@ -22,6 +23,9 @@ HooksChoice make_layer_hooks(const Activation& activation) noexcept {
     if (!activation.active()) return pass_through(activation.pass_through_reason);
     const LayerConfig config = load_layer_config(activation.config_path);
     configure_log({config.log_level, config.log_file});
+    // The tracker's own messages go to the layer's log, never to the application's spdlog
+    // default logger (its stdout, perhaps).
+    set_core_log_provider(&layer_log);
     CubeHooksParams params;
     params.hand_path = std::string("/user/hand/") + to_string(config.hand);
     params.emulated_profiles = config.emulated_profiles;

@@ -6,6 +6,7 @@ add_library(cubexr_protocol STATIC
   network_interfaces.cpp
   device_time.cpp
   clock_sync.cpp
+  core_log.cpp
   sequence_tracker.cpp
   sample_converter.cpp
   latency_window.cpp

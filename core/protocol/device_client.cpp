@@ -13,6 +13,7 @@
 #include <system_error>
 #include <utility>
 
+#include "core/protocol/core_log.hpp"
 #include "core/protocol/device_id.hpp"
 #include "core/protocol/endpoint.hpp"
 #include "core/protocol/host_clock.hpp"
@@ -234,7 +235,7 @@ ConnectResult DeviceClient::connect(std::chrono::milliseconds timeout) {
   {
     std::lock_guard lock(lifecycle_mutex_);
     if (stopped_) {
-      spdlog::error("DeviceClient::connect after stop(): a stopped client cannot reconnect");
+      core_log().error("DeviceClient::connect after stop(): a stopped client cannot reconnect");
       return ConnectResult::kNotFound;
     }
   }
@@ -308,7 +309,7 @@ bool DeviceClient::wait_for(const std::function<bool(const DeviceClientStats&)>&
 // I/O thread.
 
 void DeviceClient::run() {
-  spdlog::debug("device client: I/O thread on {}", to_string(socket_.local_endpoint()));
+  core_log().debug("device client: I/O thread on {}", to_string(socket_.local_endpoint()));
   for (;;) {
     const int64_t now_ns = host_now_ns();
     if (handle_requests(now_ns)) break;
@@ -429,7 +430,7 @@ void DeviceClient::tick(int64_t now_ns) {
         if (was_connected_) {
           enter_lost(now_ns);
         } else {
-          spdlog::info("device {}: no answer to the bind, discovering again",
+          core_log().info("device {}: no answer to the bind, discovering again",
                        format_device_id(device_id_));
           have_device_ = false;
           enter(LinkState::kDiscovering, now_ns);
@@ -487,7 +488,7 @@ void DeviceClient::tick(int64_t now_ns) {
         } else {
           calibration_send_pending_ = false;
           work_.calibration.phase = CalibrationPhase::kRejected;
-          spdlog::warn("device {}: calibration request not answered", format_device_id(device_id_));
+          core_log().warn("device {}: calibration request not answered", format_device_id(device_id_));
           notify_calibration();
         }
       }
@@ -531,7 +532,7 @@ void DeviceClient::receive_all() {
     const int64_t arrival_ns = host_now_ns();
     if (result.status == ReceiveStatus::kTimeout) return;
     if (result.status == ReceiveStatus::kError) {
-      spdlog::debug("device client: receive failed: {}", std::strerror(result.error_number));
+      core_log().debug("device client: receive failed: {}", std::strerror(result.error_number));
       return;
     }
     if (result.status == ReceiveStatus::kTruncated || result.length > wire::kMaxDatagram) {
@@ -668,7 +669,7 @@ void DeviceClient::handle_datagram(const uint8_t* data, size_t len, const fw::En
 
 void DeviceClient::suspect_reboot(int64_t now_ns) {
   if (!hello_confirmed_) return;
-  spdlog::debug("device {}: sequence or clock went back, asking for its Hello",
+  core_log().debug("device {}: sequence or clock went back, asking for its Hello",
                 format_device_id(device_id_));
   hello_confirmed_ = false;
   next_hello_probe_ns_ = now_ns;
@@ -694,7 +695,7 @@ void DeviceClient::handle_hello(const wire::Hello& hello, const fw::Endpoint& fr
     const std::string scale_problem = check_full_scales(hello);
     if (!scale_problem.empty()) {
       work_.problem = "device " + format_device_id(hello.device_id) + ": " + scale_problem;
-      if (!problem_logged_) spdlog::error("{}; ignoring it", work_.problem);
+      if (!problem_logged_) core_log().error("{}; ignoring it", work_.problem);
       problem_logged_ = true;
       return;
     }
@@ -704,7 +705,7 @@ void DeviceClient::handle_hello(const wire::Hello& hello, const fw::Endpoint& fr
       return;
     }
     adopt_device(hello, from);
-    spdlog::info("device {} found at {} ({}), binding", format_device_id(device_id_),
+    core_log().info("device {} found at {} ({}), binding", format_device_id(device_id_),
                  to_string(from), availability_name(hello.state));
     enter(LinkState::kBinding, now_ns);
     send_check(now_ns);
@@ -716,7 +717,7 @@ void DeviceClient::handle_hello(const wire::Hello& hello, const fw::Endpoint& fr
     return;
   }
   if (from != device_endpoint_) {
-    spdlog::info("device {} moved from {} to {}", format_device_id(device_id_),
+    core_log().info("device {} moved from {} to {}", format_device_id(device_id_),
                  to_string(device_endpoint_), to_string(from));
     device_endpoint_ = from;
     work_.device.endpoint = from;
@@ -725,10 +726,10 @@ void DeviceClient::handle_hello(const wire::Hello& hello, const fw::Endpoint& fr
     const std::string scale_problem = check_full_scales(hello);
     if (!scale_problem.empty()) {
       work_.problem = "device " + format_device_id(hello.device_id) + ": " + scale_problem;
-      spdlog::error("{}; ignoring it", work_.problem);
+      core_log().error("{}; ignoring it", work_.problem);
       return;
     }
-    spdlog::info(
+    core_log().info(
         "device {} restarted (boot {:08x} -> {:08x}): resetting sequence, clock and "
         "time unwrapping",
         format_device_id(device_id_), boot_id_, hello.boot_id);
@@ -838,7 +839,7 @@ void DeviceClient::apply_device_state(wire::SessionState device_state, int64_t n
       // The device forgot us (its bind timeout, or a reboot not yet seen): bind again, and
       // restart the stream only once a Hello has told which boot this is.
       if (link_ != LinkState::kBinding) {
-        spdlog::info("device {}: no longer bound, binding again", format_device_id(device_id_));
+        core_log().info("device {}: no longer bound, binding again", format_device_id(device_id_));
         suspect_reboot(now_ns);
         enter(LinkState::kBinding, now_ns);
         send_check(now_ns);
@@ -863,7 +864,7 @@ void DeviceClient::handle_reject(const wire::Reject& reject, int64_t now_ns) {
     case wire::RejectReason::kBoundToOtherHost:
       work_.problem = "device " + format_device_id(device_id_) + " at " +
                       to_string(device_endpoint_) + " is bound to another host";
-      if (link_ != LinkState::kRejected) spdlog::warn("{}", work_.problem);
+      if (link_ != LinkState::kRejected) core_log().warn("{}", work_.problem);
       enter(LinkState::kRejected, now_ns);
       next_check_ns_ = now_ns + to_ns(params_.rejected_retry_period);
       break;
@@ -883,7 +884,7 @@ void DeviceClient::handle_reject(const wire::Reject& reject, int64_t now_ns) {
         calibration_send_pending_ = false;
         work_.calibration.phase = CalibrationPhase::kRejected;
         work_.calibration.reject_reason = reject.reason;
-        spdlog::warn("device {}: calibration rejected ({})", format_device_id(device_id_),
+        core_log().warn("device {}: calibration rejected ({})", format_device_id(device_id_),
                      reject.reason == wire::RejectReason::kBusy ? "busy" : "unsupported");
         notify_calibration();
       } else {
@@ -897,7 +898,7 @@ void DeviceClient::infer_streaming(int64_t now_ns) {
   // Data while lost: the device never stopped (our link hiccuped). Data while bound: the
   // Start's Ack was lost. Data while halted is still in flight from before the halt: ignored.
   if (link_ == LinkState::kLost) {
-    spdlog::info("device {}: data again, stream resumed", format_device_id(device_id_));
+    core_log().info("device {}: data again, stream resumed", format_device_id(device_id_));
     enter(LinkState::kStreaming, now_ns);
   } else if (link_ == LinkState::kBound) {
     enter(LinkState::kStreaming, now_ns);
@@ -954,7 +955,7 @@ void DeviceClient::handle_error(const wire::Error& error, int64_t now_ns) {
   work_.last_error = error;
   work_.last_error_text = text;
   if (!repeated || now_ns - last_error_log_ns_ > kErrorRelogNs) {
-    spdlog::warn("device {} reports an error: {} (code {}, detail 0x{:x})",
+    core_log().warn("device {} reports an error: {} (code {}, detail 0x{:x})",
                  format_device_id(device_id_), text, static_cast<int>(error.code), error.detail);
     last_error_log_ns_ = now_ns;
   }
@@ -979,7 +980,7 @@ void DeviceClient::handle_calibration(const wire::CalibrationProgress& progress)
   std::copy(std::begin(progress.values), std::end(progress.values), std::begin(status.values));
   status.spread = progress.spread;
   if (status.phase == CalibrationPhase::kDone || status.phase == CalibrationPhase::kFailed) {
-    spdlog::info("device {}: calibration {} (spread {:.4g})", format_device_id(device_id_),
+    core_log().info("device {}: calibration {} (spread {:.4g})", format_device_id(device_id_),
                  to_string(status.phase), status.spread);
   }
   notify_calibration();
@@ -991,15 +992,15 @@ void DeviceClient::notify_calibration() {
 
 void DeviceClient::enter(LinkState next, int64_t now_ns) {
   if (next == link_) return;
-  spdlog::debug("device {}: {} -> {}", have_device_ ? format_device_id(device_id_) : "?",
+  core_log().debug("device {}: {} -> {}", have_device_ ? format_device_id(device_id_) : "?",
                 to_string(link_), to_string(next));
   if (is_connected(next) && !is_connected(link_)) {
     if (!was_connected_) {
-      spdlog::info("device {} at {}: bound", format_device_id(device_id_),
+      core_log().info("device {} at {}: bound", format_device_id(device_id_),
                    to_string(device_endpoint_));
     } else if (link_ == LinkState::kLost || link_ == LinkState::kBinding) {
       ++work_.rebinds;
-      spdlog::info("device {} at {}: connected again", format_device_id(device_id_),
+      core_log().info("device {} at {}: connected again", format_device_id(device_id_),
                    to_string(device_endpoint_));
     }
     was_connected_ = true;
@@ -1019,7 +1020,7 @@ void DeviceClient::enter(LinkState next, int64_t now_ns) {
 
 void DeviceClient::enter_lost(int64_t now_ns) {
   const auto silent_ms = (now_ns - last_rx_ns_) / 1'000'000;
-  spdlog::warn("device {} at {}: lost (nothing received for {} ms), re-binding",
+  core_log().warn("device {} at {}: lost (nothing received for {} ms), re-binding",
                format_device_id(device_id_), to_string(device_endpoint_), silent_ms);
   ++work_.times_lost;
   hello_confirmed_ = false;
@@ -1051,7 +1052,7 @@ void DeviceClient::terminate_handshake() {
     receive_all();
   }
   if (terminate_pending_) {
-    spdlog::debug("device {}: terminate not acknowledged", format_device_id(device_id_));
+    core_log().debug("device {}: terminate not acknowledged", format_device_id(device_id_));
   }
   terminate_pending_ = false;
 }
@@ -1062,7 +1063,7 @@ bool DeviceClient::send_packet(wire::Packet& packet, const fw::Endpoint& to, int
   packet.header.time_us = static_cast<uint32_t>(now_ns / 1000);
   const size_t len = wire::encode(packet, tx_buffer_, sizeof(tx_buffer_));
   if (len == 0) {
-    spdlog::error("device client: cannot encode a packet of type 0x{:02x}",
+    core_log().error("device client: cannot encode a packet of type 0x{:02x}",
                   static_cast<int>(packet.header.type));
     return false;
   }

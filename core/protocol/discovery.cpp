@@ -6,6 +6,7 @@
 #include <array>
 #include <cstring>
 
+#include "core/protocol/core_log.hpp"
 #include "core/protocol/device_id.hpp"
 #include "core/protocol/endpoint.hpp"
 #include "core/protocol/host_clock.hpp"
@@ -101,7 +102,7 @@ std::vector<DiscoveredDevice> discover(UdpSocket& socket, const DiscoveryParams&
       const size_t len = encode_discover(params.category, seq++, tx.data(), tx.size());
       for (const fw::Endpoint& target : targets) {
         if (!socket.send_to(target, tx.data(), len)) {
-          spdlog::debug("discovery: sending to {} failed: {}", to_string(target),
+          core_log().debug("discovery: sending to {} failed: {}", to_string(target),
                         std::strerror(socket.last_send_error()));
         }
       }
@@ -123,7 +124,7 @@ std::vector<DiscoveredDevice> discover(UdpSocket& socket, const DiscoveryParams&
     });
     if (known) continue;
     devices.push_back(make_discovered_device(hello, from));
-    spdlog::debug("discovery: {} at {} ({})", devices.back().id, to_string(from),
+    core_log().debug("discovery: {} at {} ({})", devices.back().id, to_string(from),
                   availability_name(hello.state));
     if (params.stop_after > 0 && devices.size() >= params.stop_after) break;
   }

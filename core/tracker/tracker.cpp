@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "core/protocol/core_log.hpp"
 #include "core/protocol/host_clock.hpp"
 
 namespace cubexr::tracker {
@@ -130,13 +131,13 @@ void Tracker::camera_loop() {
     try {
       got = camera_->next(predictor_, observation);
     } catch (const std::exception& e) {
-      spdlog::error("tracker: camera {}: {}", camera_->describe(), e.what());
+      core_log().error("tracker: camera {}: {}", camera_->describe(), e.what());
       got = false;
     }
     if (!got) {
       camera_ended_.store(true, std::memory_order_release);
       if (!stop_requested_.load(std::memory_order_acquire)) {
-        spdlog::warn("tracker: camera {} ended; tracking continues IMU-only",
+        core_log().warn("tracker: camera {} ended; tracking continues IMU-only",
                      camera_->describe());
       }
       return;

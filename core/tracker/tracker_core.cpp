@@ -10,6 +10,7 @@
 
 #include "core/force/force_calibration_file.hpp"
 #include "core/force/fsr_divider.hpp"
+#include "core/protocol/core_log.hpp"
 
 namespace cubexr::tracker {
 
@@ -75,14 +76,14 @@ void TrackerCore::set_device(const protocol::DeviceInfo& info) {
     path = imu::calibration_file_path(info.id);
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) {
-      spdlog::info("tracker: no calibration file for device {} ({}): samples used as delivered",
+      core_log().info("tracker: no calibration file for device {} ({}): samples used as delivered",
                    info.id, path.string());
       return;
     }
     apply_calibration(imu::load_calibration(path), path.string());
   } catch (const std::exception& e) {
     stats_.calibration_failed = true;
-    spdlog::error("tracker: calibration of device {} not applied: {}", info.id, e.what());
+    core_log().error("tracker: calibration of device {} not applied: {}", info.id, e.what());
   }
 }
 
@@ -95,7 +96,7 @@ void TrackerCore::apply_calibration(const imu::ImuCalibration& calibration, cons
     }
   } catch (const std::exception& e) {
     stats_.calibration_failed = true;
-    spdlog::error("tracker: force calibration from {} not applied: {}", source, e.what());
+    core_log().error("tracker: force calibration from {} not applied: {}", source, e.what());
   }
   calibration_ = calibration;
   stats_.calibration_applied = calibration.has_gyro || calibration.has_accel || calibration.has_mag;
@@ -222,7 +223,7 @@ void TrackerCore::offer_to_alignment(const CameraObservation& observation) {
     T_W_C_ = T_C_W_.inverse();
     stats_.world_aligned = true;
     const Eigen::Vector3d up = alignment_.up_C();
-    spdlog::info("tracker: world aligned from {} frames at rest (up in C: {:.4f} {:.4f} {:.4f})",
+    core_log().info("tracker: world aligned from {} frames at rest (up in C: {:.4f} {:.4f} {:.4f})",
                  alignment_.frames(), up.x(), up.y(), up.z());
   }
 }
@@ -306,7 +307,7 @@ PoseSnapshot TrackerCore::snapshot(protocol::LinkState link) {
     }
     if (state == TrackingState::kTracking && ever_tracked_) ++stats_.reacquisitions;
     if (state == TrackingState::kTracking) ever_tracked_ = true;
-    spdlog::debug("tracker: {} -> {}", to_string(last_state_), to_string(state));
+    core_log().debug("tracker: {} -> {}", to_string(last_state_), to_string(state));
   }
   last_state_ = state;
   stats_.state = state;
