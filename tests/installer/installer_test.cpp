@@ -20,12 +20,16 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "tests/support/isolated_xr_home.hpp"
 #include "tests/support/scoped_env.hpp"
+#include "tests/support/shell.hpp"
+#include "tests/support/text_file.hpp"
 
 // LeakSanitizer (asan builds): Debian's loader 1.0.20 leaks a few of its own objects on every
 // xrCreateInstance; not the installer's doing. (A hook the sanitizer runtime looks up.)
@@ -43,54 +47,10 @@ constexpr const char* kManifestFile = "XR_APILAYER_CUBEXR_instrumented_cube.json
 constexpr const char* kImplicitSubdir = "openxr/1/api_layers/implicit.d";
 constexpr const char* kBuildHint = "cmake --preset release && cmake --build --preset release";
 
-using cubexr::test::ScopedEnv;
-
-// A word for sh: single-quoted, with embedded single quotes spelled '\''.
-std::string sh_quote(const std::string& word) {
-  std::string quoted = "'";
-  for (char c : word) {
-    if (c == '\'') {
-      quoted += "'\\''";
-    } else {
-      quoted += c;
-    }
-  }
-  return quoted + "'";
-}
-
-struct RunResult {
-  int status = -1;  // the exit status, or -1 when the command did not exit normally
-  std::string output;  // stdout and stderr together
-};
-
-RunResult run(const std::string& command) {
-  RunResult result;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) {
-    result.output = "popen failed";
-    return result;
-  }
-  char buffer[4096];
-  size_t n = 0;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) {
-    result.output.append(buffer, n);
-  }
-  const int raw = pclose(pipe);
-  result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return result;
-}
-
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  fs::create_directories(path.parent_path());
-  std::ofstream(path, std::ios::binary) << text;
-}
+using cubexr::test::read_text;
+using cubexr::test::sh_quote;
+using cubexr::test::write_text;
+using cubexr::test::ShellResult;
 
 bool contains(const std::string& haystack, const std::string& needle) {
   return haystack.find(needle) != std::string::npos;
@@ -147,38 +107,21 @@ InstanceCheck create_headless_instance(const fs::path& library) {
 class InstallerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string pattern = (fs::temp_directory_path() / "cubexr-installer-test-XXXXXX").string();
-    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-    root_ = pattern;
-    home_ = root_ / "home";
-    data_home_ = root_ / "data";
-    config_home_ = root_ / "config";
-    empty_ = root_ / "empty";
-    fs::create_directories(home_);
-    fs::create_directories(empty_);
-
-    env_.set("HOME", home_.string());
-    env_.set("XDG_DATA_HOME", data_home_.string());
-    env_.set("XDG_CONFIG_HOME", config_home_.string());
-    env_.set("XDG_DATA_DIRS", empty_.string());
-    env_.set("XDG_CONFIG_DIRS", empty_.string());
-    env_.set("XR_API_LAYER_PATH", empty_.string());
-    env_.set("XR_ENABLE_API_LAYERS", std::nullopt);
-    env_.set("XR_RUNTIME_JSON", std::string(CUBEXR_TEST_RUNTIME_MANIFEST));
-    env_.set("CUBEXR_LAYER_ENABLE", std::string("1"));
-    env_.set("CUBEXR_LAYER_DISABLE", std::nullopt);
-    env_.set("CUBEXR_CONFIG", std::nullopt);
+    home_ = std::make_unique<cubexr::test::IsolatedXrHome>("cubexr-installer-test",
+                                                           CUBEXR_TEST_RUNTIME_MANIFEST);
+    root_ = home_->root();
+    data_home_ = home_->data_home();
+    config_home_ = home_->config_home();
+    // The implicit layer loads only with its enable variable (its manifest's enable_environment).
+    home_->env().set("CUBEXR_LAYER_ENABLE", std::string("1"));
   }
 
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(root_, ignored);
-  }
+  void TearDown() override { home_.reset(); }
 
   // install.sh (the repository's, or another copy) with these arguments, run from `root_` so that
   // nothing depends on the working folder.
-  RunResult install(const std::string& args, const fs::path& script = CUBEXR_INSTALL_SCRIPT) {
-    return run("cd " + sh_quote(root_.string()) + " && " + sh_quote(script.string()) + " " + args);
+  ShellResult install(const std::string& args, const fs::path& script = CUBEXR_INSTALL_SCRIPT) {
+    return cubexr::test::run_shell("cd " + sh_quote(root_.string()) + " && " + sh_quote(script.string()) + " " + args);
   }
 
   static std::string build_dir_arg() { return "--build-dir " + sh_quote(CUBEXR_BUILD_DIR); }
@@ -187,18 +130,16 @@ class InstallerTest : public ::testing::Test {
   fs::path user_manifest() const { return data_home_ / kImplicitSubdir / kManifestFile; }
   fs::path user_config() const { return config_home_ / "cubexr" / "config.json"; }
 
-  ScopedEnv env_;
+  std::unique_ptr<cubexr::test::IsolatedXrHome> home_;
   fs::path root_;
-  fs::path home_;
   fs::path data_home_;
   fs::path config_home_;
-  fs::path empty_;
 };
 
 TEST_F(InstallerTest, UserInstallIsListedAndLoadedThenUninstalled) {
   ASSERT_FALSE(layer_listed()) << "the isolated loader environment already lists the layer";
 
-  const RunResult installed = install("--user " + build_dir_arg());
+  const ShellResult installed = install("--user " + build_dir_arg());
   ASSERT_EQ(installed.status, 0) << installed.output;
   ASSERT_TRUE(fs::is_regular_file(user_library())) << installed.output;
   ASSERT_TRUE(fs::is_regular_file(user_manifest())) << installed.output;
@@ -223,7 +164,7 @@ TEST_F(InstallerTest, UserInstallIsListedAndLoadedThenUninstalled) {
   }
   const std::string config_before = read_text(user_config());
 
-  const RunResult removed = install("--user --uninstall");
+  const ShellResult removed = install("--user --uninstall");
   ASSERT_EQ(removed.status, 0) << removed.output;
   EXPECT_FALSE(layer_listed());
   EXPECT_FALSE(fs::exists(user_library()));
@@ -234,7 +175,7 @@ TEST_F(InstallerTest, UserInstallIsListedAndLoadedThenUninstalled) {
   EXPECT_TRUE(contains(removed.output, "kept your configuration")) << removed.output;
 
   // A second uninstall finds nothing and says so.
-  const RunResult again = install("--uninstall");
+  const ShellResult again = install("--uninstall");
   EXPECT_EQ(again.status, 0) << again.output;
   EXPECT_TRUE(contains(again.output, "nothing to uninstall")) << again.output;
 }
@@ -243,13 +184,13 @@ TEST_F(InstallerTest, ExistingConfigurationIsNeverOverwritten) {
   const std::string mine = "{ \"hand\": \"left\" }\n";
   write_text(user_config(), mine);
   for (int round = 0; round < 2; ++round) {
-    const RunResult installed = install(build_dir_arg());  // --user is the default
+    const ShellResult installed = install(build_dir_arg());  // --user is the default
     ASSERT_EQ(installed.status, 0) << installed.output;
     EXPECT_EQ(read_text(user_config()), mine) << "round " << round;
     EXPECT_TRUE(contains(installed.output, "kept the existing configuration")) << installed.output;
   }
   EXPECT_TRUE(layer_listed());
-  const RunResult removed = install("--uninstall");
+  const ShellResult removed = install("--uninstall");
   ASSERT_EQ(removed.status, 0) << removed.output;
   EXPECT_EQ(read_text(user_config()), mine);
   EXPECT_FALSE(layer_listed());
@@ -259,8 +200,8 @@ TEST_F(InstallerTest, InstalledTreeNeedsNoBuildDirectory) {
   // The layer's install rules and the installer's (component Unspecified): the command line
   // (component cli) need not be built for this.
   const fs::path tree = root_ / "tree";
-  const RunResult cmake_install =
-      run(sh_quote(CUBEXR_CMAKE_COMMAND) + " --install " + sh_quote(CUBEXR_BUILD_DIR) +
+  const ShellResult cmake_install =
+      cubexr::test::run_shell(sh_quote(CUBEXR_CMAKE_COMMAND) + " --install " + sh_quote(CUBEXR_BUILD_DIR) +
           " --prefix " + sh_quote(tree.string()) + " --component Unspecified");
   ASSERT_EQ(cmake_install.status, 0) << cmake_install.output;
   const fs::path script = tree / "share" / "cubexr" / "install.sh";
@@ -269,29 +210,29 @@ TEST_F(InstallerTest, InstalledTreeNeedsNoBuildDirectory) {
   const std::string tree_manifest = read_text(tree / "share" / kImplicitSubdir / kManifestFile);
   EXPECT_TRUE(contains(tree_manifest, (tree / "").string())) << tree_manifest;
 
-  const RunResult user = install("--user", script);
+  const ShellResult user = install("--user", script);
   ASSERT_EQ(user.status, 0) << user.output;
   EXPECT_TRUE(contains(read_text(user_manifest()), user_library().string()));
   EXPECT_TRUE(layer_listed());
   const InstanceCheck check = create_headless_instance(user_library());
   EXPECT_EQ(check.created, XR_SUCCESS);
   EXPECT_TRUE(check.library_loaded);
-  const RunResult user_removed = install("--uninstall", script);
+  const ShellResult user_removed = install("--uninstall", script);
   ASSERT_EQ(user_removed.status, 0) << user_removed.output;
   EXPECT_FALSE(layer_listed());
   EXPECT_FALSE(fs::exists(user_library()));
 
   // --system into a prefix the loader is pointed at (writable, so no root needed).
   const fs::path prefix = root_ / "system";
-  env_.set("XDG_DATA_DIRS", (prefix / "share").string());
-  const RunResult system = install("--system --prefix " + sh_quote(prefix.string()), script);
+  home_->env().set("XDG_DATA_DIRS", (prefix / "share").string());
+  const ShellResult system = install("--system --prefix " + sh_quote(prefix.string()), script);
   ASSERT_EQ(system.status, 0) << system.output;
   const fs::path system_library = prefix / "lib" / "cubexr" / kLibraryFile;
   EXPECT_TRUE(fs::is_regular_file(system_library));
   EXPECT_TRUE(contains(read_text(prefix / "share" / kImplicitSubdir / kManifestFile),
                        system_library.string()));
   EXPECT_TRUE(layer_listed());
-  const RunResult system_removed =
+  const ShellResult system_removed =
       install("--system --prefix " + sh_quote(prefix.string()) + " --uninstall", script);
   ASSERT_EQ(system_removed.status, 0) << system_removed.output;
   EXPECT_FALSE(layer_listed());
@@ -301,10 +242,10 @@ TEST_F(InstallerTest, InstalledTreeNeedsNoBuildDirectory) {
 
   // A tree whose manifest the loader already reads (as the .deb's /usr/share): no second copy,
   // which the loader would load a second time; the configuration is still installed.
-  env_.set("XDG_DATA_DIRS", (tree / "share").string());
+  home_->env().set("XDG_DATA_DIRS", (tree / "share").string());
   ASSERT_EQ(times_listed(), 1);
   fs::remove(user_config());
-  const RunResult registered = install("--user", script);
+  const ShellResult registered = install("--user", script);
   ASSERT_EQ(registered.status, 0) << registered.output;
   EXPECT_TRUE(contains(registered.output, "already registered by the installed tree"))
       << registered.output;
@@ -316,7 +257,7 @@ TEST_F(InstallerTest, InstalledTreeNeedsNoBuildDirectory) {
   }
 
   // A build's copy on top of it is installed (asked for with --build-dir), with a warning.
-  const RunResult twice = install(build_dir_arg());
+  const ShellResult twice = install(build_dir_arg());
   ASSERT_EQ(twice.status, 0) << twice.output;
   EXPECT_TRUE(contains(twice.output, "would load the layer twice")) << twice.output;
   EXPECT_EQ(times_listed(), 2);
@@ -325,7 +266,7 @@ TEST_F(InstallerTest, InstalledTreeNeedsNoBuildDirectory) {
 }
 
 TEST_F(InstallerTest, DryRunChangesNothing) {
-  const RunResult dry = install("--dry-run " + build_dir_arg());
+  const ShellResult dry = install("--dry-run " + build_dir_arg());
   ASSERT_EQ(dry.status, 0) << dry.output;
   EXPECT_TRUE(contains(dry.output, "would write " + user_manifest().string())) << dry.output;
   EXPECT_FALSE(fs::exists(data_home_));
@@ -334,13 +275,13 @@ TEST_F(InstallerTest, DryRunChangesNothing) {
 }
 
 TEST_F(InstallerTest, BadUsageFailsWithTheUsage) {
-  const RunResult bogus = install("--bogus");
+  const ShellResult bogus = install("--bogus");
   EXPECT_NE(bogus.status, 0);
   EXPECT_TRUE(contains(bogus.output, "unknown option: --bogus")) << bogus.output;
   EXPECT_TRUE(contains(bogus.output, "usage: install.sh")) << bogus.output;
 
   for (const char* args : {"--user --system", "--build-dir", "--user --prefix /tmp"}) {
-    const RunResult bad = install(args);
+    const ShellResult bad = install(args);
     EXPECT_NE(bad.status, 0) << args;
     EXPECT_TRUE(contains(bad.output, "usage: install.sh")) << args << ": " << bad.output;
   }
@@ -348,7 +289,7 @@ TEST_F(InstallerTest, BadUsageFailsWithTheUsage) {
   // A build directory without the layer: the error names it and how to build it.
   const fs::path not_built = root_ / "not-built";
   fs::create_directories(not_built);
-  const RunResult missing = install("--build-dir " + sh_quote(not_built.string()));
+  const ShellResult missing = install("--build-dir " + sh_quote(not_built.string()));
   EXPECT_NE(missing.status, 0);
   EXPECT_TRUE(contains(missing.output, kLibraryFile)) << missing.output;
   EXPECT_TRUE(contains(missing.output, kBuildHint)) << missing.output;

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/child_process.hpp"
 
 extern char** environ;
 
@@ -98,29 +99,15 @@ ProbeRun run_probe(const std::vector<std::string>& args, const Env& env = {},
   const std::string out_path = dir.file("stdout.txt");
   const std::string err_path = dir.file("stderr.txt");
 
-  std::vector<std::string> argv_s{CUBEXR_PROBE_EXECUTABLE};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::vector<std::string> env_s = child_environment(env);
-  std::vector<char*> envp;
-  for (auto& e : env_s) envp.push_back(e.data());
-  envp.push_back(nullptr);
-
-  posix_spawn_file_actions_t files;
-  posix_spawn_file_actions_init(&files);
-  posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, out_path.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&files, STDERR_FILENO, err_path.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
   ProbeRun run;
-  pid_t pid = 0;
   const auto start = std::chrono::steady_clock::now();
-  const int spawned = posix_spawn(&pid, argv[0], &files, nullptr, argv.data(), envp.data());
-  posix_spawn_file_actions_destroy(&files);
+  std::vector<std::string> argv{CUBEXR_PROBE_EXECUTABLE};
+  argv.insert(argv.end(), args.begin(), args.end());
+  int spawned = 0;
+  const pid_t pid = cubexr::test::spawn_with_output(std::move(argv), child_environment(env),
+                                                    out_path, err_path, &spawned);
   if (spawned != 0) {
-    ADD_FAILURE() << "posix_spawn " << argv[0] << ": " << spawned;
+    ADD_FAILURE() << "posix_spawn " << CUBEXR_PROBE_EXECUTABLE << ": " << spawned;
     return run;
   }
   int status = 0;
