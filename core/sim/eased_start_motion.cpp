@@ -27,13 +27,7 @@ MotionState EasedStartMotion::at(double t_s) const {
     s = 0.5 * T + (t_s - params_.hold_s - T);
     sp = 1.0;
   }
-  MotionState m = inner_->at(s);
-  m.a_W = m.a_W * sp * sp + m.v_W * spp;
-  m.v_W *= sp;
-  m.alpha_B = m.alpha_B * sp * sp + m.w_B * spp;
-  m.w_B *= sp;
-  m.t_s = t_s;
-  return m;
+  return warped(*inner_, s, sp, spp, t_s);
 }
 
 }  // namespace cubexr::sim

@@ -7,6 +7,16 @@
 
 namespace cubexr::sim {
 
+MotionState warped(const Motion& inner, double s, double s_dot, double s_ddot, double t_s) {
+  MotionState m = inner.at(s);
+  m.a_W = m.a_W * s_dot * s_dot + m.v_W * s_ddot;
+  m.v_W *= s_dot;
+  m.alpha_B = m.alpha_B * s_dot * s_dot + m.w_B * s_ddot;
+  m.w_B *= s_dot;
+  m.t_s = t_s;
+  return m;
+}
+
 const std::vector<std::string_view>& motion_names() {
   static const std::vector<std::string_view> kNames = {"rest", "slow", "fast", "figure8"};
   return kNames;

@@ -40,6 +40,12 @@ class Motion {
   virtual MotionState at(double t_s) const = 0;
 };
 
+// `inner` on a warped time s(t) (EasedStartMotion, PausingMotion): its state at s, with the
+// derivatives taken through the chain rule, s' = s_dot, s'' = s_ddot:
+//   v = v(s) s',  a = a(s) s'² + v(s) s'',  w = w(s) s',  alpha = alpha(s) s'² + w(s) s'';
+// stamped t_s.
+MotionState warped(const Motion& inner, double s, double s_dot, double s_ddot, double t_s);
+
 // The named motions ("rest", "slow", "fast", "figure8", see named_motions.hpp) with their default
 // Params; the seed draws the random parts (rest has none). Throws std::invalid_argument naming the
 // bad name and the valid ones.

@@ -58,13 +58,7 @@ MotionState PausingMotion::at(double t_s) const {
   } else {
     s = D;
   }
-  MotionState m = inner_->at(k * D + s);
-  m.a_W = m.a_W * sp * sp + m.v_W * spp;
-  m.v_W *= sp;
-  m.alpha_B = m.alpha_B * sp * sp + m.w_B * spp;
-  m.w_B *= sp;
-  m.t_s = t_s;
-  return m;
+  return warped(*inner_, k * D + s, sp, spp, t_s);
 }
 
 }  // namespace cubexr::sim
