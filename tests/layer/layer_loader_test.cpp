@@ -181,10 +181,10 @@ class LayerLoaderTest : public ::testing::Test {
 
 // ---- discovery -------------------------------------------------------------------------------
 
-TEST_F(LayerLoaderTest, ExplicitLayerIsListedAndLoaded) {
-  LoaderSetup setup{Layer::kExplicit};
+// With `setup`, the cubexr layer is listed, loaded and in the chain of a new instance.
+void expect_cube_layer_loaded(ScopedEnv& env, LoaderSetup setup) {
   setup.spy = true;
-  apply(env_, setup);
+  apply(env, setup);
   EXPECT_TRUE(contains(listed_layers(), kCubeLayer));
   XrInstance instance = create_instance({"XR_MND_headless"});
   ASSERT_NE(instance, XR_NULL_HANDLE);
@@ -193,16 +193,12 @@ TEST_F(LayerLoaderTest, ExplicitLayerIsListedAndLoaded) {
   EXPECT_EQ(xrDestroyInstance(instance), XR_SUCCESS);
 }
 
+TEST_F(LayerLoaderTest, ExplicitLayerIsListedAndLoaded) {
+  expect_cube_layer_loaded(env_, {Layer::kExplicit});
+}
+
 TEST_F(LayerLoaderTest, ImplicitLayerIsListedAndLoadedWithItsEnableVariable) {
-  LoaderSetup setup{Layer::kImplicit};
-  setup.spy = true;
-  apply(env_, setup);
-  EXPECT_TRUE(contains(listed_layers(), kCubeLayer));
-  XrInstance instance = create_instance({"XR_MND_headless"});
-  ASSERT_NE(instance, XR_NULL_HANDLE);
-  EXPECT_TRUE(library_loaded(CUBEXR_LAYER_LIBRARY));
-  EXPECT_TRUE(cube_layer_in_chain());
-  EXPECT_EQ(xrDestroyInstance(instance), XR_SUCCESS);
+  expect_cube_layer_loaded(env_, {Layer::kImplicit});
 }
 
 // The loader keeps a layer library mapped once it has loaded it, so "not loaded" is checked on
