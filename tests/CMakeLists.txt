@@ -1,8 +1,16 @@
+# The tests whose code runs on several threads or processes that share state (the device link, the
+# tracker, the MJPEG camera, the layer, the test runtime): the ThreadSanitizer preset builds and runs
+# only these (label "threads"); the pure computations (vision, IMU, fusion, force, codec, firmware)
+# have no thread to race and are covered by the release and ASan+UBSan runs. A test added with
+# add_test() labels itself "threads" and adds what it runs to this target.
+add_custom_target(cubexr_threads_tests)
+
 # cubexr_add_test(<name> SOURCES ... LIBS ...): one GoogleTest executable, discovered by ctest.
 function(cubexr_add_test name)
   # SERIAL: the tests measure real-time behaviour (discovery within 1 s, 1 kHz without loss), so
   # they do not share the machine with the rest of a parallel ctest run.
-  cmake_parse_arguments(T "SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  # THREADS: see cubexr_threads_tests above.
+  cmake_parse_arguments(T "SERIAL;THREADS" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   cubexr_warnings(${name})
@@ -10,6 +18,10 @@ function(cubexr_add_test name)
     set(serial TRUE)
   else()
     set(serial FALSE)
+  endif()
+  if(T_THREADS)
+    list(APPEND T_LABELS threads)
+    add_dependencies(cubexr_threads_tests ${name})
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}" RUN_SERIAL ${serial})
 endfunction()

@@ -19,7 +19,7 @@ if(NOT TARGET cubexr OR NOT TARGET cubexr-probe)
   return()
 endif()
 
-cubexr_add_test(cubexr_e2e_test SERIAL
+cubexr_add_test(cubexr_e2e_test SERIAL THREADS
   SOURCES driver_e2e_test.cpp e2e_fixture.cpp sim_host.cpp probe_process.cpp
   LIBS cubexr_fw_host cubexr_sim_camera cubexr_vision cubexr_protocol JsonCpp::JsonCpp
   LABELS integration)

@@ -17,7 +17,7 @@ cubexr_add_test(cubexr_calibrate_force_cli_test
   SOURCES calibrate_force_cli_test.cpp
   LIBS cubexr_tools cubexr_force cubexr_sim
   LABELS unit)
-cubexr_add_test(cubexr_calibrate_force_live_test SERIAL
+cubexr_add_test(cubexr_calibrate_force_live_test SERIAL THREADS
   SOURCES calibrate_force_live_test.cpp
   LIBS cubexr_tools cubexr_fw_host
   LABELS integration)

@@ -9,7 +9,7 @@
 #                             runtime (tests/runtime) + the layer, explicit and implicit, and a
 #                             spy layer below it (XR_APILAYER_CUBEXR_test_spy) that reports what
 #                             reaches the runtime
-cubexr_add_test(cubexr_layer_unit_test
+cubexr_add_test(cubexr_layer_unit_test THREADS
   SOURCES handle_map_test.cpp binding_table_test.cpp extension_plan_test.cpp cube_layer_test.cpp
           fake_next_layer.cpp cube_hooks_test.cpp cube_profile_test.cpp
           layer_activation_test.cpp layer_config_test.cpp
@@ -19,7 +19,7 @@ cubexr_add_test(cubexr_layer_unit_test
 target_compile_definitions(cubexr_layer_unit_test PRIVATE
   CUBEXR_MANIFEST_DIR="${CUBEXR_ROOT}/manifest")
 
-cubexr_add_test(cubexr_layer_entry_test
+cubexr_add_test(cubexr_layer_entry_test THREADS
   SOURCES layer_entry_test.cpp
   LIBS cubexr_layer_core ${CMAKE_DL_LIBS} LABELS unit)
 target_compile_definitions(cubexr_layer_entry_test PRIVATE
@@ -52,7 +52,7 @@ if(NOT CUBEXR_TEST_RUNTIME_MANIFEST)
 endif()
 
 
-cubexr_add_test(cubexr_layer_loader_test SERIAL
+cubexr_add_test(cubexr_layer_loader_test SERIAL THREADS
   SOURCES layer_loader_test.cpp
   LIBS cubexr_layer_core cubexr_openxr_loader ${CMAKE_DL_LIBS} Threads::Threads
   LABELS integration)

@@ -20,7 +20,7 @@ set(CUBEXR_PROBE_TEST_EMPTY_DIR ${CMAKE_CURRENT_BINARY_DIR}/empty)
 file(MAKE_DIRECTORY ${CUBEXR_PROBE_TEST_EMPTY_DIR})
 
 # SERIAL: the probe's output rate and the runtime's frame pacing are real time.
-cubexr_add_test(cubexr_probe_test SERIAL
+cubexr_add_test(cubexr_probe_test SERIAL THREADS
   SOURCES probe_cli_test.cpp
   LIBS JsonCpp::JsonCpp LABELS integration)
 target_include_directories(cubexr_probe_test PRIVATE ${CUBEXR_ROOT})

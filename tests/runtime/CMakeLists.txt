@@ -40,7 +40,7 @@ set(CUBEXR_TEST_RUNTIME_MANIFEST ${CUBEXR_TEST_RUNTIME_MANIFEST} PARENT_SCOPE)
 set(CUBEXR_TEST_RUNTIME_EMPTY_DIR ${CMAKE_CURRENT_BINARY_DIR}/empty_layer_dir)
 file(MAKE_DIRECTORY ${CUBEXR_TEST_RUNTIME_EMPTY_DIR})
 
-cubexr_add_test(test_runtime SOURCES runtime_test.cpp
+cubexr_add_test(test_runtime THREADS SOURCES runtime_test.cpp
   LIBS cubexr_openxr_loader ${CMAKE_DL_LIBS})
 target_include_directories(test_runtime PRIVATE ${CUBEXR_ROOT})
 target_compile_definitions(test_runtime PRIVATE

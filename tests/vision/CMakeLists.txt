@@ -59,7 +59,7 @@ cubexr_add_test(cubexr_vision_pose_test
   LABELS unit)
 
 # frame sources, the MJPEG server, camera calibration and its command.
-cubexr_add_test(cubexr_vision_sources_test
+cubexr_add_test(cubexr_vision_sources_test THREADS
   SOURCES
     frame_source_test.cpp
     mjpeg_server_test.cpp
