@@ -265,7 +265,7 @@ TEST_F(WireMalformed, Truncated) {
     EXPECT_EQ(decode_vec(std::vector<uint8_t>(d.begin(), d.begin() + n)), DecodeError::kTruncated);
   }
   // Cut inside the payload: the header's length now lies.
-  d.resize(d.size() - 3);
+  d.erase(d.end() - 3, d.end());
   EXPECT_EQ(decode_vec(d), DecodeError::kLengthMismatch);
 }
 

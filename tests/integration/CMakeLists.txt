@@ -19,7 +19,7 @@ if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
 else()
   set(CUBEXR_RECORD_TIMING "--hold 4 --seconds 10")
 endif()
-set(CUBEXR_RECORD_ARGS "record --simulate slow --seed 3 ${CUBEXR_RECORD_TIMING} --intrinsics ${CMAKE_CURRENT_SOURCE_DIR}/camera-640x360.yaml")
+set(CUBEXR_RECORD_ARGS "record --simulate slow --seed 3 ${CUBEXR_RECORD_TIMING} --intrinsics ${CUBEXR_ROOT}/manifest/camera-640x360.yaml")
 add_test(NAME record_replay_session
   COMMAND sh -c "rm -rf '${CUBEXR_RECORD_DIR}' && mkdir -p '${CUBEXR_RECORD_DIR}' && \
 '$<TARGET_FILE:cubexr>' ${CUBEXR_RECORD_ARGS} --out '${CUBEXR_RECORD_DIR}/session' \
@@ -36,7 +36,7 @@ add_dependencies(cubexr_record_replay_test cubexr)
 # The scripts above and this replay run the command line's stream, camera and recorder threads.
 add_dependencies(cubexr_threads_tests cubexr cubexr_record_replay_test)
 cubexr_warnings(cubexr_record_replay_test)
-gtest_discover_tests(cubexr_record_replay_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "integration;threads"
+gtest_discover_tests(cubexr_record_replay_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "integration,threads"
   RUN_SERIAL TRUE FIXTURES_REQUIRED record_replay TIMEOUT 300)
 
 # `cubexr register-camera` in-process: PAIRS.csv → T_S_C, written into a configuration.
