@@ -1,5 +1,6 @@
 add_subdirectory(protocol)
 add_subdirectory(sim)
+add_subdirectory(plot)
 add_subdirectory(imu)
 add_subdirectory(vision)
 add_subdirectory(force)

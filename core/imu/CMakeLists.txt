@@ -34,5 +34,6 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(cubexr_imu_plot STATIC calibration_plot.cpp)
 target_include_directories(cubexr_imu_plot PUBLIC ${CUBEXR_ROOT})
 target_include_directories(cubexr_imu_plot SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(cubexr_imu_plot PUBLIC cubexr_imu ${OpenCV_LIBS})
+# write_png and draw_text come from cubexr_plot.
+target_link_libraries(cubexr_imu_plot PUBLIC cubexr_imu cubexr_plot ${OpenCV_LIBS})
 cubexr_warnings(cubexr_imu_plot)

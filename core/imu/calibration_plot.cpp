@@ -4,9 +4,11 @@
 #include <cmath>
 #include <cstdio>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+
+#include "core/plot/png_writer.hpp"
+#include "core/plot/text.hpp"
 
 namespace cubexr::imu {
 
@@ -19,7 +21,6 @@ const cv::Scalar kRaw(40, 40, 220);         // BGR: red
 const cv::Scalar kCalibrated(40, 160, 40);  // green
 const cv::Scalar kAxisColours[3] = {cv::Scalar(40, 40, 220), cv::Scalar(40, 160, 40),
                                     cv::Scalar(200, 90, 20)};
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 std::string format(const char* pattern, double value) {
   char text[64];
@@ -27,20 +28,9 @@ std::string format(const char* pattern, double value) {
   return text;
 }
 
-void write_png(const std::string& path, const cv::Mat& image) {
-  bool ok = false;
-  try {
-    ok = cv::imwrite(path, image);
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error(path + ": cannot write PNG: " + e.what());
-  }
-  if (!ok) throw std::runtime_error(path + ": cannot write PNG");
-}
-
-void draw_text(cv::Mat& image, const std::string& text, cv::Point origin, double scale = 0.45,
-               const cv::Scalar& colour = kBlack) {
-  cv::putText(image, text, origin, kFont, scale, colour, 1, cv::LINE_AA);
-}
+// The plot library's: PNG writing with the path in its errors, and anti-aliased Hershey text.
+using plot::draw_text;
+using plot::write_png;
 
 }  // namespace
 
