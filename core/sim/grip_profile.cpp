@@ -1,9 +1,11 @@
 #include "core/sim/grip_profile.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "core/sim/rng.hpp"
 
@@ -19,6 +21,10 @@ double raised_cosine(double u) {
 
 GripProfile::GripProfile(Kind kind, const Params& params, uint64_t seed)
     : kind_(kind), params_(params), seed_(seed) {
+  if (kind == Kind::kScripted) {
+    throw std::invalid_argument(
+        "GripProfile: a scripted profile needs its keys (GripProfile::scripted)");
+  }
   const Params& p = params;
   const bool ordered = p.peak_min_n <= p.peak_max_n && p.rise_min_s <= p.rise_max_s &&
                        p.hold_min_s <= p.hold_max_s && p.release_min_s <= p.release_max_s;
@@ -29,6 +35,36 @@ GripProfile::GripProfile(Kind kind, const Params& params, uint64_t seed)
         "GripProfile: inconsistent Params (need min <= max, positive ramps, and the longest cycle "
         "within slot_s)");
   }
+}
+
+GripProfile GripProfile::scripted(std::vector<GripKey> keys, const Params& params) {
+  GripProfile g(Kind::kNone, params, 0);  // validates params
+  if (keys.empty()) throw std::invalid_argument("GripProfile::scripted: no keys");
+  for (size_t k = 0; k < keys.size(); ++k) {
+    const GripKey& key = keys[k];
+    if (!std::isfinite(key.t_s) || !std::isfinite(key.total_n) || key.total_n < 0.0) {
+      throw std::invalid_argument("GripProfile::scripted: key " + std::to_string(k) +
+                                  " is not finite or negative");
+    }
+    if (k > 0 && !(key.t_s > keys[k - 1].t_s)) {
+      throw std::invalid_argument("GripProfile::scripted: key times must increase strictly (key " +
+                                  std::to_string(k) + ")");
+    }
+  }
+  g.kind_ = Kind::kScripted;
+  g.keys_ = std::move(keys);
+  return g;
+}
+
+double GripProfile::scripted_total_n(double t_s) const {
+  if (t_s <= keys_.front().t_s) return keys_.front().total_n;
+  if (t_s >= keys_.back().t_s) return keys_.back().total_n;
+  // The last key at or before t, and the one after it.
+  const auto next = std::upper_bound(keys_.begin(), keys_.end(), t_s,
+                                     [](double t, const GripKey& k) { return t < k.t_s; });
+  const GripKey& b = *next;
+  const GripKey& a = *(next - 1);
+  return a.total_n + (b.total_n - a.total_n) * raised_cosine((t_s - a.t_s) / (b.t_s - a.t_s));
 }
 
 const std::vector<std::string_view>& GripProfile::names() {
@@ -59,6 +95,8 @@ double GripProfile::force_n(int channel, double t_s) const {
       return 0.0;
     case Kind::kConstant:
       return params_.constant_force_n;
+    case Kind::kScripted:
+      return scripted_total_n(t_s) / params_.channels;
     case Kind::kSqueeze:
       break;
   }

@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -47,9 +48,19 @@ class Motion {
 MotionState warped(const Motion& inner, double s, double s_dot, double s_ddot, double t_s);
 
 // The named motions ("rest", "slow", "fast", "figure8", see named_motions.hpp) with their default
-// Params; the seed draws the random parts (rest has none). Throws std::invalid_argument naming the
-// bad name and the valid ones.
+// Params; the seed draws the random parts (rest has none). "script:PATH" is the motion script in
+// the CSV file PATH (ScriptedMotion, scripted_motion.hpp; the seed is unused). Throws
+// std::invalid_argument naming the bad name and the valid ones, or the script's error.
 std::unique_ptr<Motion> make_motion(std::string_view name, uint64_t seed);
 const std::vector<std::string_view>& motion_names();
+
+// The prefix of a motion script's name: "script:" followed by the CSV file's path.
+inline constexpr std::string_view kScriptMotionPrefix = "script:";
+// True for "script:..." (whatever follows).
+bool is_script_motion(std::string_view name);
+// For command lines: empty when make_motion(name) would accept `name` (a motion script is read to
+// check it), else a message naming the valid names and the script:FILE.csv form, or the script's
+// first error.
+std::string motion_name_error(std::string_view name);
 
 }  // namespace cubexr::sim

@@ -7,6 +7,7 @@
 #include "core/sim/eased_start_motion.hpp"
 #include "core/sim/pausing_motion.hpp"
 #include "core/sim/rng.hpp"
+#include "core/sim/scripted_motion.hpp"
 
 namespace cubexr::sim {
 namespace {
@@ -17,6 +18,11 @@ GripProfile::Params grip_params_for(const SimulatedCube::Params& params) {
   GripProfile::Params p = params.grip_params;
   p.channels = SimulatedCube::kForceChannels;
   return p;
+}
+
+GripProfile named_grip(const SimulatedCube::Params& params) {
+  return GripProfile::from_name(params.grip, grip_params_for(params),
+                                mix_seed(params.seed, kGripStream));
 }
 
 // The named motion, with its pauses inside the eased start: the start's rest lasts exactly
@@ -38,13 +44,25 @@ std::unique_ptr<Motion> make_cube_motion(const SimulatedCube::Params& params) {
 }  // namespace
 
 SimulatedCube::SimulatedCube(const Params& params)
-    : SimulatedCube(params, make_cube_motion(params)) {}
+    : SimulatedCube(params, [&params]() -> Parts {
+        if (!is_script_motion(params.motion)) return {make_cube_motion(params), named_grip(params)};
+        // A script plays on the simulation clock as written: a time warp (eased start, pauses)
+        // would move its poses away from its grip keys, and it holds its own rests.
+        MotionScript script =
+            read_motion_script(std::string(params.motion.substr(kScriptMotionPrefix.size())));
+        auto motion = std::make_unique<ScriptedMotion>(std::move(script.poses));
+        if (!script.has_grip()) return {std::move(motion), named_grip(params)};
+        return {std::move(motion),
+                GripProfile::scripted(std::move(script.grip), grip_params_for(params))};
+      }()) {}
 
 SimulatedCube::SimulatedCube(const Params& params, std::unique_ptr<Motion> motion)
+    : SimulatedCube(params, Parts{std::move(motion), named_grip(params)}) {}
+
+SimulatedCube::SimulatedCube(const Params& params, Parts parts)
     : params_(params),
-      motion_(std::move(motion)),
-      grip_(GripProfile::from_name(params.grip, grip_params_for(params),
-                                   mix_seed(params.seed, kGripStream))),
+      motion_(std::move(parts.motion)),
+      grip_(std::move(parts.grip)),
       fsr_{FsrModel(params.fsr, mix_seed(params.seed, kFsrStream + 0)),
            FsrModel(params.fsr, mix_seed(params.seed, kFsrStream + 1)),
            FsrModel(params.fsr, mix_seed(params.seed, kFsrStream + 2))},

@@ -32,7 +32,10 @@ class SimulatedCube {
   static constexpr int kMuxChannels = 4;
 
   struct Params {
-    std::string motion = "slow";  // a name of motion_names()
+    // A name of motion_names(), or "script:FILE.csv" (a motion script, scripted_motion.hpp: played
+    // as written on the simulation clock; start_hold_s and the pauses do not apply to it, the
+    // script holds its own rests; when the file has a grip_n column it replaces `grip`).
+    std::string motion = "slow";
     // > 0: the cube lies still at the motion's start pose this long, then eases into the motion
     // over 1 s (eased_start_motion.hpp), as a session starts with the cube put down in view.
     double start_hold_s = 0.0;
@@ -53,9 +56,11 @@ class SimulatedCube {
     double aux_voltage_v = 1.6;
   };
 
-  // Throws std::invalid_argument for an unknown motion or grip name, or bad pause parameters.
+  // Throws std::invalid_argument for an unknown motion or grip name, a bad motion script, or bad
+  // pause parameters.
   explicit SimulatedCube(const Params& params);
-  // Takes `motion` instead of a named one (e.g. a ScriptedMotion); params.motion is ignored.
+  // Takes `motion` instead of a named one (e.g. a ScriptedMotion); params.motion is ignored, the
+  // grip is params.grip.
   SimulatedCube(const Params& params, std::unique_ptr<Motion> motion);
 
   SimulatedCube(const SimulatedCube&) = delete;
@@ -79,6 +84,13 @@ class SimulatedCube {
   const Params& params() const { return params_; }
 
  private:
+  // The motion and the grip profile it comes with (a motion script's own grip).
+  struct Parts {
+    std::unique_ptr<Motion> motion;
+    GripProfile grip;
+  };
+  SimulatedCube(const Params& params, Parts parts);
+
   Params params_;
   std::unique_ptr<Motion> motion_;
   std::unique_ptr<ImuSimulator> imu_;

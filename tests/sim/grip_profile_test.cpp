@@ -89,5 +89,35 @@ TEST(GripProfile, RejectsBadNamesChannelsAndParams) {
   EXPECT_THROW(GripProfile(GripProfile::Kind::kSqueeze, p, 1), std::invalid_argument);
 }
 
+TEST(GripProfile, ScriptedSharesTheTotalEvenlyAndEasesBetweenKeys) {
+  const GripProfile grip =
+      GripProfile::scripted({{1.0, 0.0}, {1.2, 12.0}, {2.0, 12.0}, {2.3, 0.0}}, {});
+  EXPECT_EQ(grip.kind(), GripProfile::Kind::kScripted);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(grip.force_n(c, -5.0), 0.0);  // holds the first key before it
+    EXPECT_EQ(grip.force_n(c, 1.0), 0.0);
+    EXPECT_NEAR(grip.force_n(c, 1.1), 2.0, 1e-12);  // half way up: 6 N in all, 2 N each
+    EXPECT_EQ(grip.force_n(c, 1.2), 4.0);
+    EXPECT_EQ(grip.force_n(c, 1.7), 4.0);
+    EXPECT_EQ(grip.force_n(c, 9.0), 0.0);
+  }
+  // C^1: no slope at the keys, monotone between them.
+  EXPECT_NEAR(grip.force_n(0, 1.2 - 1e-6), 4.0, 1e-9);
+  double last = 0.0;
+  for (double t = 1.0; t <= 1.2; t += 0.001) {
+    EXPECT_GE(grip.force_n(1, t), last - 1e-12);
+    last = grip.force_n(1, t);
+  }
+  EXPECT_THROW(grip.force_n(3, 0.0), std::out_of_range);
+}
+
+TEST(GripProfile, ScriptedRejectsBadKeys) {
+  EXPECT_THROW(GripProfile::scripted({}, {}), std::invalid_argument);
+  EXPECT_THROW(GripProfile::scripted({{1.0, 1.0}, {1.0, 2.0}}, {}), std::invalid_argument);
+  EXPECT_THROW(GripProfile::scripted({{1.0, -1.0}}, {}), std::invalid_argument);
+  EXPECT_THROW(GripProfile::scripted({{std::nan(""), 1.0}}, {}), std::invalid_argument);
+  EXPECT_THROW(GripProfile(GripProfile::Kind::kScripted, {}, 1), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace cubexr::sim

@@ -3,12 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "core/sim/motion.hpp"
 #include "core/sim/scripted_motion.hpp"
 #include "firmware/host/imu_physics.hpp"
+#include "tests/support/temp_dir.hpp"
 
 namespace cubexr::sim {
 namespace {
@@ -111,6 +114,41 @@ TEST(SimulatedCube, TakesAScriptedMotionAndRejectsUnknownNames) {
   EXPECT_THROW(SimulatedCube{p}, std::invalid_argument);
   p = {};
   p.grip = "pinch";
+  EXPECT_THROW(SimulatedCube{p}, std::invalid_argument);
+}
+
+TEST(SimulatedCube, PlaysAMotionScriptWithItsGripAsWritten) {
+  const cubexr::testing::TempDir dir("cubexr_sim_script");
+  const std::string with_grip = dir.file("grip.csv");
+  {
+    std::ofstream out(with_grip);
+    out << "t_s,x_m,y_m,z_m,qw,qx,qy,qz,grip_n\n"
+        << "0,0,0.5,0,1,0,0,0,0\n1,0,0.5,0,1,0,0,0,0\n1.5,0,0.5,0,1,0,0,0,9\n"
+        << "3,0.1,0.5,0,0,0,0,1,9\n";
+  }
+  SimulatedCube::Params p;
+  p.motion = "script:" + with_grip;
+  p.start_hold_s = 3.0;  // does not apply to a script
+  p.pause_every_s = 2.0;
+  SimulatedCube cube(p);
+  EXPECT_EQ(cube.grip().kind(), GripProfile::Kind::kScripted);
+  EXPECT_EQ(cube.truth(0.5).p_W_B, Eigen::Vector3d(0, 0.5, 0));
+  EXPECT_EQ(cube.truth(5.0).p_W_B, Eigen::Vector3d(0.1, 0.5, 0));
+  for (int c = 0; c < SimulatedCube::kForceChannels; ++c) {
+    EXPECT_EQ(cube.grip_force_n(c, 0.5), 0.0);
+    EXPECT_EQ(cube.grip_force_n(c, 2.0), 3.0);  // 9 N spread over 3 sensors
+  }
+  EXPECT_GT(cube.fsr_adc(0, 2.0), cube.fsr_adc(0, 0.5));
+
+  const std::string no_grip = dir.file("pose.csv");
+  {
+    std::ofstream out(no_grip);
+    out << "t_s,x_m,y_m,z_m,qw,qx,qy,qz\n0,0,0.5,0,1,0,0,0\n1,0,0.5,0,1,0,0,0\n";
+  }
+  p.motion = "script:" + no_grip;
+  p.grip = "constant";
+  EXPECT_EQ(SimulatedCube(p).grip().kind(), GripProfile::Kind::kConstant);
+  p.motion = "script:" + dir.file("missing.csv");
   EXPECT_THROW(SimulatedCube{p}, std::invalid_argument);
 }
 
