@@ -36,6 +36,15 @@ if(CUBEXR_BUILD_TESTS)
   include(GoogleTest)
   add_subdirectory(tests)
 endif()
+# `cubexr demo` runs cubexr-probe through the loader, the headless test runtime and this build's
+# layer: in a build tree with the tests, the command line brings them along.
+if(TARGET cubexr_test_runtime)
+  target_compile_definitions(cubexr_tools PRIVATE
+    CUBEXR_DEMO_RUNTIME_MANIFEST="${CUBEXR_TEST_RUNTIME_MANIFEST}"
+    CUBEXR_DEMO_LAYER_DATA_DIR="${CUBEXR_LAYER_IMPLICIT_DATA_DIR}"
+    CUBEXR_DEMO_PROBE="$<TARGET_FILE:cubexr-probe>")
+  add_dependencies(cubexr cubexr_test_runtime cubexr_layer cubexr-probe)
+endif()
 if(CUBEXR_BUILD_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()

@@ -52,3 +52,23 @@ target_link_libraries(bench_tracker PRIVATE cubexr_tracker cubexr_protocol)
 target_compile_definitions(bench_tracker PRIVATE CUBEXR_CLI="$<TARGET_FILE:cubexr>")
 add_dependencies(bench_tracker cubexr)
 cubexr_warnings(bench_tracker)
+
+# --- OpenXR layer (issue 6) ---
+#   build/release/bench/bench_layer [--frames N] [--rounds R]  the layer's added ns per frame, markdown
+# The real loader over the headless test runtime, the layer from this build's tree, a simulated
+# cube (SimRig) in the process for the active configuration.
+if(TARGET cubexr_test_runtime AND TARGET cubexr_layer)
+  add_executable(bench_layer bench_layer.cpp)
+  target_link_libraries(bench_layer PRIVATE cubexr_sim_rig cubexr_openxr_loader JsonCpp::JsonCpp
+    ${CMAKE_DL_LIBS})
+  target_include_directories(bench_layer PRIVATE ${CUBEXR_ROOT})
+  target_compile_definitions(bench_layer PRIVATE
+    XR_USE_TIMESPEC
+    CUBEXR_BENCH_SOURCE_DIR="${CUBEXR_ROOT}"
+    CUBEXR_BENCH_RUNTIME_MANIFEST="${CUBEXR_TEST_RUNTIME_MANIFEST}"
+    CUBEXR_BENCH_LAYER_DATA_DIR="${CUBEXR_LAYER_IMPLICIT_DATA_DIR}"
+    CUBEXR_BENCH_LAYER_LIBRARY="$<TARGET_FILE:cubexr_layer>")
+  # The loader loads both from the build tree at run time: build them with the bench.
+  add_dependencies(bench_layer cubexr_layer cubexr_test_runtime)
+  cubexr_warnings(bench_layer)
+endif()

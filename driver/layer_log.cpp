@@ -52,8 +52,10 @@ std::shared_ptr<spdlog::logger> make_logger(const LogSettings& settings, std::st
       *problem = "unknown log level '" + settings.level + "' (using info)";
     }
   }
-  // Errors and warnings reach the file at once: the application may be killed at any moment.
-  logger->flush_on(spdlog::level::warn);
+  // Info and above reach the file at once: the application may be killed at any moment, and
+  // info lines are events (bound, lost, profile changed), never per frame. Debug and trace lines
+  // are flushed with the next info line.
+  logger->flush_on(spdlog::level::info);
   return logger;
 }
 

@@ -1,3 +1,5 @@
+add_subdirectory(sim_rig)
+
 # The `cubexr` command line. Each subcommand lives in its own cmd_<name>.cpp with a register_*
 # function (tools/commands.hpp); main.cpp registers them. The subcommands are a library so that
 # tests run them in-process.
@@ -25,7 +27,7 @@ add_library(cubexr_tools STATIC
   vision_inputs.cpp
 )
 target_include_directories(cubexr_tools PUBLIC ${CUBEXR_ROOT})
-target_link_libraries(cubexr_tools PUBLIC cubexr_protocol cubexr_fw_host cubexr_imu cubexr_imu_plot
+target_link_libraries(cubexr_tools PUBLIC cubexr_sim_rig cubexr_probe_process cubexr_plot cubexr_protocol cubexr_fw_host cubexr_imu cubexr_imu_plot
   cubexr_vision cubexr_sim_camera cubexr_fusion cubexr_force cubexr_tracker CLI11::CLI11
   spdlog::spdlog JsonCpp::JsonCpp)
 target_compile_definitions(cubexr_tools PRIVATE CUBEXR_MANIFEST_DIR="${CUBEXR_ROOT}/manifest")
@@ -35,3 +37,4 @@ add_executable(cubexr main.cpp)
 target_link_libraries(cubexr PRIVATE cubexr_tools)
 cubexr_warnings(cubexr)
 add_subdirectory(probe)
+add_subdirectory(puzzletime)

@@ -1,94 +1,493 @@
-// `cubexr demo`: the whole device path in one process, with no hardware. A simulated cube (the
-// firmware core on the simulated board) streams over loopback UDP; the host discovers it the
-// way it finds a real cube, binds it, and prints one line per second.
-#include <CLI/CLI.hpp>
-#include <cstdio>
-#include <iostream>
-#include <memory>
-#include <string>
+// `cubexr demo`: the whole driver with no hardware, as an OpenXR application sees it. A simulated
+// cube (the firmware core on the simulated board, real UDP) and its rendered network camera run in
+// this process, where the ground truth is known; cubexr-probe, a headless OpenXR application,
+// runs as a child through the Khronos loader, the headless test runtime and this build's cubexr
+// layer, which binds the cube, tracks it with the camera and the IMU and answers the probe's
+// actions. The demo prints a live table of what the application sees next to the truth, then a
+// summary, and writes a PNG plot (estimated vs true trajectory, grip force) and the rows as CSV.
+//
+// Frames: the layer's stage S is put at the simulation's world, T_S_C = T_C_W(sim)^-1, so the
+// application's grip pose T_S_C · T_C_W(tracker) · T_W_B(tracker) compares with T_W_B(sim)
+// directly (T_C_W · T_W_B is the cube in the camera, whatever world the tracker aligned).
+#include <json/value.h>
+#include <json/writer.h>
+#include <unistd.h>
 
-#include "core/protocol/device_client.hpp"
-#include "core/protocol/device_id.hpp"
-#include "core/protocol/discovery.hpp"
-#include "core/protocol/endpoint.hpp"
+#include <CLI/CLI.hpp>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/plot/time_series_plot.hpp"
 #include "core/sim/grip_profile.hpp"
 #include "core/sim/motion.hpp"
-#include "firmware/host/simulated_device.hpp"
 #include "tools/commands.hpp"
-#include "tools/stream_loop.hpp"
+#include "tools/interrupt.hpp"
+#include "tools/probe/probe_process.hpp"
+#include "tools/sim_rig/sim_rig.hpp"
 
 namespace cubexr::tools {
 namespace {
 
+namespace fs = std::filesystem;
+using probe::ProbeProcess;
+using probe::ProbeResult;
+using probe::ProbeRow;
+
+constexpr const char* kCubeProfile = "/interaction_profiles/cubexr/instrumented_cube";
+
 struct DemoOptions {
-  double seconds = 0;
+  double seconds = 12.0;
   std::string motion = "slow";
   std::string grip = "squeeze";
   uint64_t seed = 1;
-  std::string mode = "normal";
+  double rate_hz = 30.0;
+  double table_period_s = 0.5;
+  double hold_s = 3.0;
+  // The simulated grip peaks at up to 3 x 15 N: a full scale above it keeps the squeeze curve
+  // unclipped (the layer's default, 20 N, suits a real hand's relaxed grip).
+  double full_scale_n = 40.0;
+  std::string out_dir = "cubexr-demo";
+  // 640x360: the renderer, the detector and the tracker share the machine with the application;
+  // a 720p camera (camera-default.yaml) costs ~3x the CPU per frame.
+  std::string intrinsics = std::string(CUBEXR_MANIFEST_DIR) + "/camera-640x360.yaml";
+  std::string cube = std::string(CUBEXR_MANIFEST_DIR) + "/cube-default.json";
+  std::string runtime;  // empty: this build's headless test runtime
+  std::string probe;    // empty: this build's cubexr-probe, else the one next to cubexr
+  std::string layer = "auto";
   bool json = false;
 };
 
-void run_demo(const DemoOptions& o) {
-  keep_stdout_for_data();
-  fwhost::SimulatedDeviceParams sp;
-  sp.port = 0;  // the first free simulated-cube port
-  sp.cube.motion = o.motion;
-  sp.cube.grip = o.grip;
-  sp.cube.seed = o.seed;
-  std::unique_ptr<fwhost::SimulatedDevice> cube;
-  try {
-    cube = std::make_unique<fwhost::SimulatedDevice>(sp);
-  } catch (const std::exception& e) {
-    std::cerr << "cubexr demo: cannot start the simulated cube: " << e.what() << "\n";
-    throw CLI::RuntimeError(4);
-  }
-  cube->start();
-  if (!o.json) {
-    std::cout << "simulated cube " << cube->id_string() << " streaming from "
-              << protocol::to_string({sp.bind_ip, cube->port()}) << " (motion " << o.motion
-              << ", grip " << o.grip << ", seed " << o.seed << ")\n";
-  }
+// Where the demo finds what it runs; each names what is missing and how to give it.
+struct DemoPaths {
+  std::string runtime_manifest;
+  std::string probe;
+  std::string layer_data_dir;  // empty: the layer the loader finds installed
+};
 
-  // Discovery exactly as `cubexr discover` does it, on loopback only.
-  protocol::DiscoveryParams dp;
-  dp.targets.interface_broadcasts = false;
-  dp.targets.limited_broadcast = false;
-  dp.timeout = std::chrono::milliseconds(1000);
-  dp.stop_after = 1;  // loopback holds only simulated cubes; ours is the one we want
-  const auto t0 = std::chrono::steady_clock::now();
-  bool found = false;
-  for (const auto& d : protocol::discover(dp)) {
-    if (d.device_id != sp.device_id) continue;
-    found = true;
-    if (!o.json) {
-      const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                          std::chrono::steady_clock::now() - t0)
-                          .count();
-      std::cout << "discovered " << d.id << " (" << protocol::category_letter(d.category)
-                << ", firmware " << d.firmware << ", " << protocol::availability_name(d.state)
-                << ") at " << protocol::to_string(d.endpoint) << " within " << ms << " ms\n";
+[[noreturn]] void fail(int code, const std::string& why) {
+  std::cerr << "cubexr demo: " << why << "\n";
+  throw CLI::RuntimeError(code);
+}
+
+std::string build_tree_path([[maybe_unused]] const char* which) {
+#if defined(CUBEXR_DEMO_RUNTIME_MANIFEST)
+  const std::string w = which;
+  if (w == "runtime") return CUBEXR_DEMO_RUNTIME_MANIFEST;
+  if (w == "probe") return CUBEXR_DEMO_PROBE;
+  if (w == "layer") return CUBEXR_DEMO_LAYER_DATA_DIR;
+#endif
+  return {};
+}
+
+std::string self_dir() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string() : self.parent_path().string();
+}
+
+DemoPaths resolve_paths(const DemoOptions& o) {
+  DemoPaths p;
+  p.runtime_manifest = o.runtime.empty() ? build_tree_path("runtime") : o.runtime;
+  if (p.runtime_manifest.empty() || !fs::exists(p.runtime_manifest)) {
+    fail(4, "no headless OpenXR runtime" +
+                (p.runtime_manifest.empty() ? std::string() : " at " + p.runtime_manifest) +
+                ": build the tests (the headless test runtime, tests/runtime) or pass --runtime "
+                "MANIFEST.json of a runtime that offers XR_MND_headless");
+  }
+  if (!o.probe.empty()) {
+    p.probe = o.probe;
+  } else {
+    p.probe = build_tree_path("probe");
+    if (p.probe.empty() || !fs::exists(p.probe)) p.probe = self_dir() + "/cubexr-probe";
+  }
+  if (access(p.probe.c_str(), X_OK) != 0) {
+    fail(4, "cubexr-probe not found or not executable at " + p.probe + " (pass --probe PATH)");
+  }
+  const std::string build_layer = build_tree_path("layer");
+  const bool have_build_layer = !build_layer.empty() && fs::exists(build_layer);
+  if (o.layer == "build" && !have_build_layer) {
+    fail(4, "--layer build: this build has no layer manifest" +
+                (build_layer.empty() ? std::string() : " at " + build_layer));
+  }
+  if (o.layer == "build" || (o.layer == "auto" && have_build_layer)) p.layer_data_dir = build_layer;
+  return p;
+}
+
+Json::Value pose_json(const Eigen::Isometry3d& T) {
+  Json::Value v(Json::objectValue);
+  const Eigen::Quaterniond q(T.rotation());
+  for (int i = 0; i < 3; ++i) v["p"].append(T.translation()(i));
+  for (double c : {q.w(), q.x(), q.y(), q.z()}) v["q"].append(c);
+  return v;
+}
+
+void write_json(const fs::path& path, const Json::Value& value) {
+  Json::StreamWriterBuilder writer;
+  writer["indentation"] = "  ";
+  writer["precision"] = 12;
+  std::ofstream out(path);
+  out << Json::writeString(writer, value) << "\n";
+  if (!out) fail(4, "cannot write " + path.string());
+}
+
+// The layer's configuration for the simulated cube (docs/configuration.md).
+Json::Value layer_config(const DemoOptions& o, const SimRig& rig, const fs::path& out) {
+  Json::Value c(Json::objectValue);
+  c["device"]["id"] = rig.endpoint();
+  c["camera"]["source"] = rig.camera_url();
+  c["camera"]["intrinsics"] = fs::absolute(o.intrinsics).string();
+  c["cube_model"] = fs::absolute(o.cube).string();
+  c["registration"]["reference_space"] = "STAGE";
+  c["registration"]["T_S_C"] = pose_json(rig.T_C_W().inverse());
+  c["hand"] = "right";
+  c["force"]["full_scale_n"] = o.full_scale_n;
+  // The simulated cube is ideal: a calibration file of this machine's real cube does not apply.
+  c["tracker"]["load_device_calibration"] = false;
+  c["log"]["level"] = "info";
+  c["log"]["file"] = (out / "layer.log").string();
+  return c;
+}
+
+// What the application saw at one row, next to the truth at the same instant.
+struct DemoRow {
+  double t_s = 0.0;  // since the probe started
+  ProbeRow seen;
+  Eigen::Vector3d p_true = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_true = Eigen::Quaterniond::Identity();
+  double force_true_n = 0.0;
+  double position_error_m = std::numeric_limits<double>::quiet_NaN();
+  double angle_error_deg = std::numeric_limits<double>::quiet_NaN();
+};
+
+DemoRow compare(const ProbeRow& seen, const SimRig& rig, double t0_s) {
+  DemoRow r;
+  r.t_s = seen.t_host_s - t0_s;
+  r.seen = seen;
+  const auto t_ns = static_cast<int64_t>(std::llround(seen.t_host_s * 1e9));
+  const Eigen::Isometry3d T_W_B = rig.T_W_B(t_ns);
+  r.p_true = T_W_B.translation();
+  r.q_true = Eigen::Quaterniond(T_W_B.rotation());
+  r.force_true_n = rig.grip_force_n(t_ns);
+  if (seen.has_p && seen.position_valid) {
+    r.position_error_m = (Eigen::Vector3d(seen.p[0], seen.p[1], seen.p[2]) - r.p_true).norm();
+  }
+  if (seen.has_q && seen.orientation_valid) {
+    const Eigen::Quaterniond q(seen.q_wxyz[0], seen.q_wxyz[1], seen.q_wxyz[2], seen.q_wxyz[3]);
+    r.angle_error_deg = q.normalized().angularDistance(r.q_true) * 180.0 / M_PI;
+  }
+  return r;
+}
+
+const char* tracking_state(const ProbeRow& r) {
+  if (r.position_tracked) return "tracked";
+  if (r.position_valid) return "bridging";
+  if (r.orientation_tracked) return "attitude";
+  return "lost";
+}
+
+void print_table_header() {
+  std::printf("%7s  %-8s  %8s %8s %8s  %7s %6s  %7s %7s %5s\n", "t [s]", "state", "x [mm]",
+              "y [mm]", "z [mm]", "err[mm]", "err[°]", "grip[N]", "true[N]", "click");
+}
+
+std::string cell(double v, const char* format) {
+  if (!std::isfinite(v)) return "-";
+  char text[32];
+  std::snprintf(text, sizeof text, format, v);
+  return text;
+}
+
+void print_table_row(const DemoRow& r, double full_scale_n) {
+  const ProbeRow& s = r.seen;
+  const bool p = s.has_p && s.position_valid;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double grip_n = s.squeeze ? *s.squeeze * full_scale_n : nan;
+  std::printf(
+      "%7.2f  %-8s  %8s %8s %8s  %7s %6s  %7s %7.2f %5s\n", r.t_s, tracking_state(s),
+      cell(p ? s.p[0] * 1e3 : nan, "%.1f").c_str(), cell(p ? s.p[1] * 1e3 : nan, "%.1f").c_str(),
+      cell(p ? s.p[2] * 1e3 : nan, "%.1f").c_str(), cell(r.position_error_m * 1e3, "%.2f").c_str(),
+      cell(r.angle_error_deg, "%.2f").c_str(), cell(grip_n, "%.2f").c_str(), r.force_true_n,
+      s.click ? (*s.click ? "on" : "off") : "-");
+  std::fflush(stdout);
+}
+
+struct DemoSummary {
+  size_t rows = 0;
+  size_t position_tracked = 0;
+  size_t orientation_valid = 0;
+  double position_rms_mm = 0.0, position_max_mm = 0.0;
+  double angle_rms_deg = 0.0, angle_max_deg = 0.0;
+  double force_rms_n = 0.0;  // squeeze × full scale against the true grip force
+  std::optional<std::string> profile;
+};
+
+DemoSummary summarise(const std::vector<DemoRow>& rows, double full_scale_n) {
+  DemoSummary s;
+  s.rows = rows.size();
+  double p2 = 0.0, a2 = 0.0, f2 = 0.0;
+  size_t np = 0, na = 0, nf = 0;
+  for (const DemoRow& r : rows) {
+    if (r.seen.profile) s.profile = r.seen.profile;
+    if (r.seen.orientation_valid) ++s.orientation_valid;
+    // Accuracy over the rows the application is told are tracked: bridged rows are estimates.
+    if (r.seen.position_tracked && std::isfinite(r.position_error_m)) {
+      ++s.position_tracked;
+      p2 += r.position_error_m * r.position_error_m;
+      s.position_max_mm = std::max(s.position_max_mm, r.position_error_m * 1e3);
+      ++np;
+    }
+    if (r.seen.orientation_tracked && std::isfinite(r.angle_error_deg)) {
+      a2 += r.angle_error_deg * r.angle_error_deg;
+      s.angle_max_deg = std::max(s.angle_max_deg, r.angle_error_deg);
+      ++na;
+    }
+    if (r.seen.squeeze) {
+      const double e = *r.seen.squeeze * full_scale_n - std::min(r.force_true_n, full_scale_n);
+      f2 += e * e;
+      ++nf;
     }
   }
-  if (!found) {
-    std::cerr << "cubexr demo: the simulated cube did not answer discovery\n";
-    throw CLI::RuntimeError(2);
+  if (np > 0) s.position_rms_mm = std::sqrt(p2 / static_cast<double>(np)) * 1e3;
+  if (na > 0) s.angle_rms_deg = std::sqrt(a2 / static_cast<double>(na));
+  if (nf > 0) s.force_rms_n = std::sqrt(f2 / static_cast<double>(nf));
+  return s;
+}
+
+void write_csv(const fs::path& path, const std::vector<DemoRow>& rows, double full_scale_n) {
+  std::ofstream out(path);
+  out << "t_s,state,x_m,y_m,z_m,qw,qx,qy,qz,x_true_m,y_true_m,z_true_m,qw_true,qx_true,qy_true,"
+         "qz_true,position_error_m,angle_error_deg,grip_n,grip_true_n,click\n";
+  char line[512];
+  for (const DemoRow& r : rows) {
+    const ProbeRow& s = r.seen;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    std::snprintf(line, sizeof line,
+                  "%.4f,%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
+                  "%.6f,%.4f,%.4f,%.4f,%s\n",
+                  r.t_s, tracking_state(s), s.has_p ? s.p[0] : nan, s.has_p ? s.p[1] : nan,
+                  s.has_p ? s.p[2] : nan, s.has_q ? s.q_wxyz[0] : nan, s.has_q ? s.q_wxyz[1] : nan,
+                  s.has_q ? s.q_wxyz[2] : nan, s.has_q ? s.q_wxyz[3] : nan, r.p_true.x(),
+                  r.p_true.y(), r.p_true.z(), r.q_true.w(), r.q_true.x(), r.q_true.y(),
+                  r.q_true.z(), r.position_error_m, r.angle_error_deg,
+                  s.squeeze ? *s.squeeze * full_scale_n : nan, r.force_true_n,
+                  s.click ? (*s.click ? "1" : "0") : "");
+    out << line;
+  }
+  if (!out) fail(4, "cannot write " + path.string());
+}
+
+void write_plot(const fs::path& path, const std::vector<DemoRow>& rows, const DemoOptions& o) {
+  using plot::Panel;
+  using plot::Series;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const plot::Rgb estimated = plot::kBlue, truth = plot::kBlack, error = plot::kRed;
+  std::vector<Panel> panels;
+  const char* axis[3] = {"x", "y", "z"};
+  for (int i = 0; i < 3; ++i) {
+    Series est{"estimated (what the application sees)", {}, {}, estimated, false};
+    Series tru{"true", {}, {}, truth, true};
+    for (const DemoRow& r : rows) {
+      const bool p = r.seen.has_p && r.seen.position_valid;
+      est.t_s.push_back(r.t_s);
+      est.value.push_back(p ? r.seen.p[i] : nan);
+      tru.t_s.push_back(r.t_s);
+      tru.value.push_back(r.p_true(i));
+    }
+    panels.push_back(Panel{std::string("grip position ") + axis[i] + " in STAGE",
+                           "m",
+                           {std::move(tru), std::move(est)},
+                           std::nullopt});
+  }
+  Series pos{"position error", {}, {}, error, false};
+  Series ang{"rotation error", {}, {}, error, false};
+  Series grip{"squeeze x full scale", {}, {}, estimated, false};
+  Series grip_true{"true grip force", {}, {}, truth, true};
+  for (const DemoRow& r : rows) {
+    pos.t_s.push_back(r.t_s);
+    pos.value.push_back(r.position_error_m * 1e3);
+    ang.t_s.push_back(r.t_s);
+    ang.value.push_back(r.angle_error_deg);
+    grip.t_s.push_back(r.t_s);
+    grip.value.push_back(r.seen.squeeze ? *r.seen.squeeze * o.full_scale_n : nan);
+    grip_true.t_s.push_back(r.t_s);
+    grip_true.value.push_back(r.force_true_n);
+  }
+  panels.push_back(Panel{"position error", "mm", {std::move(pos)}, std::nullopt});
+  panels.push_back(Panel{"rotation error", "deg", {std::move(ang)}, std::nullopt});
+  panels.push_back(Panel{"grip force", "N", {std::move(grip_true), std::move(grip)}, std::nullopt});
+  plot::TimeSeriesPlotParams params;
+  params.title = "cubexr demo: simulated cube (motion " + o.motion + ", grip " + o.grip +
+                 ") through the OpenXR loader, test runtime and cubexr layer";
+  plot::plot_time_series(path.string(), panels, params);
+}
+
+Json::Value summary_json(const DemoSummary& s, const fs::path& out) {
+  Json::Value v(Json::objectValue);
+  v["rows"] = Json::UInt64(s.rows);
+  v["position_tracked_rows"] = Json::UInt64(s.position_tracked);
+  v["orientation_valid_rows"] = Json::UInt64(s.orientation_valid);
+  v["profile"] = s.profile ? Json::Value(*s.profile) : Json::Value();
+  v["position_rms_mm"] = s.position_rms_mm;
+  v["position_max_mm"] = s.position_max_mm;
+  v["angle_rms_deg"] = s.angle_rms_deg;
+  v["angle_max_deg"] = s.angle_max_deg;
+  v["grip_force_rms_n"] = s.force_rms_n;
+  v["plot"] = (out / "demo.png").string();
+  v["csv"] = (out / "demo.csv").string();
+  return v;
+}
+
+void run_demo(const DemoOptions& o) {
+  keep_stdout_for_data();
+  const DemoPaths paths = resolve_paths(o);
+  const fs::path out = fs::absolute(o.out_dir);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) fail(4, "cannot create --out " + out.string() + ": " + ec.message());
+  // The loader's other search folders point here in build-layer mode, so that an installed copy
+  // of the layer (or any other implicit layer) stays out of the demo's chain.
+  fs::create_directories(out / "empty", ec);
+
+  SimRigParams sp;
+  sp.motion = o.motion;
+  sp.seed = o.seed;
+  sp.grip = o.grip;
+  sp.start_hold_s = o.hold_s;
+  sp.name = "cubexr-demo";
+  sp.camera_params.intrinsics_path = o.intrinsics;
+  sp.camera_params.cube_path = o.cube;
+  std::unique_ptr<SimRig> rig;
+  try {
+    rig = std::make_unique<SimRig>(sp);
+  } catch (const std::exception& e) {
+    fail(4, std::string("cannot start the simulated cube and camera: ") + e.what());
+  }
+  const fs::path config_path = out / "config.json";
+  write_json(config_path, layer_config(o, *rig, out));
+  if (!o.json) {
+    std::printf("simulated cube %s at %s (motion %s, grip %s, seed %llu), camera %s\n",
+                rig->device_id_string().c_str(), rig->endpoint().c_str(), o.motion.c_str(),
+                o.grip.c_str(), static_cast<unsigned long long>(o.seed), rig->camera_url().c_str());
+    std::printf("application: %s through the OpenXR loader\n  runtime %s\n  layer   %s\n",
+                paths.probe.c_str(), paths.runtime_manifest.c_str(),
+                paths.layer_data_dir.empty() ? "the installed cubexr layer"
+                                             : (paths.layer_data_dir + " (this build)").c_str());
+    std::printf("  config  %s\n", config_path.c_str());
+    std::fflush(stdout);
   }
 
-  protocol::DeviceClientParams cp;
-  cp.device = cube->id_string();
-  cp.targets = dp.targets;
-  protocol::DeviceClient client(cp);
-  if (client.connect(std::chrono::seconds(2)) != protocol::ConnectResult::kConnected) {
-    std::cerr << "cubexr demo: could not bind the simulated cube: " << client.stats().problem
-              << "\n";
-    throw CLI::RuntimeError(2);
+  ProbeProcess::Env env{{"XR_RUNTIME_JSON", paths.runtime_manifest},
+                        {"CUBEXR_CONFIG", config_path.string()},
+                        {"CUBEXR_LAYER_ENABLE", "1"},
+                        {"CUBEXR_LAYER_DISABLE", std::nullopt}};
+  if (!paths.layer_data_dir.empty()) {
+    env.emplace_back("XDG_DATA_HOME", paths.layer_data_dir);
+    env.emplace_back("XDG_DATA_DIRS", (out / "empty").string());
+    env.emplace_back("XDG_CONFIG_DIRS", (out / "empty").string());
   }
-  client.start(*protocol::parse_stream_mode(o.mode));
-  if (!o.json) std::cout << "bound; streaming (" << o.mode << " mode). Ctrl-C stops.\n";
-  const StreamLoopResult r = run_stream_loop(client, o.seconds, o.json);
-  cube->stop();
-  if (r.stats.imu_samples == 0) throw CLI::RuntimeError(1);
+  char duration[32];
+  std::snprintf(duration, sizeof duration, "%g", o.seconds);
+  char rate[32];
+  std::snprintf(rate, sizeof rate, "%g", o.rate_hz);
+  install_interrupt_handler();
+  ProbeProcess app(paths.probe,
+                   {"--rate", rate, "--duration", duration, "--space", "STAGE", "--hand", "right"},
+                   env, out.string());
+
+  std::vector<DemoRow> rows;
+  rows.reserve(static_cast<size_t>(o.seconds * o.rate_hz) + 64);
+  std::optional<double> t0_s;
+  double next_table_s = 0.0;
+  std::optional<std::string> profile_seen;
+  if (!o.json) print_table_header();
+  bool running = true;
+  bool stop_sent = false;
+  while (running) {
+    if (interrupted() && !stop_sent) {
+      app.interrupt();
+      stop_sent = true;
+    }
+    ProbeResult fresh;
+    running = app.poll(fresh);
+    for (const Json::Value& e : fresh.events) {
+      if (!o.json) {
+        std::printf("        interaction profile -> %s\n",
+                    e["profile"].isString() ? e["profile"].asCString() : "(none)");
+      }
+    }
+    for (const ProbeRow& seen : fresh.rows) {
+      if (!t0_s) t0_s = seen.t_host_s;
+      rows.push_back(compare(seen, *rig, *t0_s));
+      if (seen.profile != profile_seen && !o.json && seen.profile) {
+        std::printf("        application's profile: %s\n", seen.profile->c_str());
+      }
+      profile_seen = seen.profile;
+      if (!o.json && rows.back().t_s >= next_table_s) {
+        print_table_row(rows.back(), o.full_scale_n);
+        next_table_s = rows.back().t_s + o.table_period_s;
+      }
+    }
+    if (running) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const ProbeResult all = app.wait(std::chrono::seconds(10));
+  // Lines written after the last poll: compared like the others.
+  for (size_t i = rows.size(); i < all.rows.size(); ++i) {
+    if (!t0_s) t0_s = all.rows[i].t_host_s;
+    rows.push_back(compare(all.rows[i], *rig, *t0_s));
+  }
+  rig.reset();
+
+  const DemoSummary s = summarise(rows, o.full_scale_n);
+  if (!rows.empty()) {
+    write_csv(out / "demo.csv", rows, o.full_scale_n);
+    try {
+      write_plot(out / "demo.png", rows, o);
+    } catch (const std::exception& e) {
+      fail(4, e.what());
+    }
+  }
+  if (o.json) {
+    Json::StreamWriterBuilder writer;
+    writer["indentation"] = "";
+    std::cout << Json::writeString(writer, summary_json(s, out)) << "\n";
+  } else {
+    std::printf(
+        "\n%zu rows; profile %s; position tracked in %zu (%.0f %%), orientation valid in %zu\n",
+        s.rows, s.profile ? s.profile->c_str() : "(none)", s.position_tracked,
+        s.rows ? 100.0 * static_cast<double>(s.position_tracked) / static_cast<double>(s.rows)
+               : 0.0,
+        s.orientation_valid);
+    std::printf("pose vs truth (tracked rows): %.2f mm RMS (max %.2f), %.2f deg RMS (max %.2f)\n",
+                s.position_rms_mm, s.position_max_mm, s.angle_rms_deg, s.angle_max_deg);
+    std::printf("grip force (squeeze x %.0f N) vs truth: %.2f N RMS\n", o.full_scale_n,
+                s.force_rms_n);
+    std::printf("plot %s, rows %s, layer log %s\n", (out / "demo.png").c_str(),
+                (out / "demo.csv").c_str(), (out / "layer.log").c_str());
+  }
+  if (all.exit_code != 0) {
+    std::cerr << "cubexr demo: cubexr-probe exited with " << all.exit_code
+              << " (its stderr: " << (out / "probe_stderr.txt").string() << ")\n"
+              << all.err.substr(0, 2000);
+    throw CLI::RuntimeError(all.exit_code > 0 ? all.exit_code : 1);
+  }
+  if (!s.profile || *s.profile != kCubeProfile || s.position_tracked == 0) {
+    std::cerr << "cubexr demo: the application never saw the cube "
+              << (s.profile ? "position-tracked" : "(no interaction profile)")
+              << "; the layer's log: " << (out / "layer.log").string() << "\n";
+    throw CLI::RuntimeError(1);
+  }
 }
 
 }  // namespace
@@ -96,18 +495,51 @@ void run_demo(const DemoOptions& o) {
 void register_demo(CLI::App& app) {
   auto o = std::make_shared<DemoOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "demo", "Simulated cube over loopback UDP: discover, bind, stream, one line per second");
-  cmd->add_option("--seconds", o->seconds, "Stop after this long (0: at Ctrl-C)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--motion", o->motion, "Ground-truth motion of the simulated cube")
-      ->check(CLI::IsMember(choices(sim::motion_names())))
+      "demo",
+      "The driver with no hardware: a simulated cube and camera, cubexr-probe through the OpenXR "
+      "loader, the headless test runtime and the cubexr layer; a live table, then a PNG plot");
+  cmd->add_option("--seconds", o->seconds, "How long the application runs")
+      ->check(CLI::Range(3.0, 3600.0))
+      ->capture_default_str();
+  cmd->add_option("--motion", o->motion,
+                  "Ground-truth motion of the simulated cube (a name or script:FILE.csv)")
+      ->check(motion_check())
       ->capture_default_str();
   cmd->add_option("--grip", o->grip, "Grip-force profile")
       ->check(CLI::IsMember(choices(sim::GripProfile::names())))
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the simulation")->capture_default_str();
-  cmd->add_option("--mode", o->mode, "Stream mode")
-      ->check(CLI::IsMember({"normal", "extended", "debug"}))
+  cmd->add_option("--hold", o->hold_s,
+                  "The cube rests this long first (the tracker aligns its world meanwhile)")
+      ->check(CLI::Range(1.0, 60.0))
+      ->capture_default_str();
+  cmd->add_option("--rate", o->rate_hz, "Rows per second the application prints")
+      ->check(CLI::Range(1.0, 240.0))
+      ->capture_default_str();
+  cmd->add_option("--table-period", o->table_period_s, "Seconds between rows of the live table")
+      ->check(CLI::Range(0.0, 60.0))
+      ->capture_default_str();
+  cmd->add_option("--full-scale", o->full_scale_n, "Grip force read as squeeze 1.0, N")
+      ->check(CLI::Range(1.0, 200.0))
+      ->capture_default_str();
+  cmd->add_option("--out", o->out_dir,
+                  "Folder for demo.png, demo.csv, the layer's config.json and log, the probe's "
+                  "output")
+      ->capture_default_str();
+  cmd->add_option("--intrinsics", o->intrinsics, "Intrinsics of the simulated camera")
+      ->check(CLI::ExistingFile)
+      ->capture_default_str();
+  cmd->add_option("--cube", o->cube, "Cube model (markers, IMU placement)")
+      ->check(CLI::ExistingFile)
+      ->capture_default_str();
+  cmd->add_option("--runtime", o->runtime,
+                  "OpenXR runtime manifest (XR_RUNTIME_JSON) with headless sessions; default: "
+                  "this build's headless test runtime");
+  cmd->add_option("--probe", o->probe, "The cubexr-probe executable; default: this build's");
+  cmd->add_option("--layer", o->layer,
+                  "Which cubexr layer the loader loads: build (this build tree's), installed "
+                  "(install.sh / the package), auto (build when there is one)")
+      ->check(CLI::IsMember({"auto", "build", "installed"}))
       ->capture_default_str();
   cmd->add_flag("--json", o->json, "Print only a final JSON summary");
   cmd->callback([o] { run_demo(*o); });

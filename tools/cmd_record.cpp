@@ -31,6 +31,7 @@
 #include "core/tracker/tracker.hpp"
 #include "firmware/host/simulated_device.hpp"
 #include "tools/commands.hpp"
+#include "tools/sim_rig/sim_camera_server.hpp"
 #include "tools/interrupt.hpp"
 #include "tools/vision_inputs.hpp"
 
@@ -155,16 +156,8 @@ void run_record(const RecordOptions& o) {
   if (want_camera) {
     setup.intrinsics = intrinsics;
     if (simulated) {
-      sim::SyntheticCameraParams cp;
-      cp.fps = o.camera_fps;
-      cp.paced = true;
-      cp.render.blur_px = 0.6;
-      cp.render.read_noise = 2.0 / 255.0;
-      // Frame 0 now: its motion time is the device's simulation time now.
-      cp.start_host_ns = protocol::host_now_ns();
-      cp.t0_s = static_cast<double>(cp.start_host_ns - simulation.device->sim_start_host_ns()) * 1e-9;
-      std::shared_ptr<const sim::Motion> motion(&simulation.device->cube().motion(),
-                                                [](const sim::Motion*) {});  // the device owns it
+      const sim::SyntheticCameraParams cp = device_camera_params(*simulation.device, o.camera_fps);
+      const std::shared_ptr<const sim::Motion> motion = device_motion(*simulation.device);
       auto camera = std::make_unique<sim::SyntheticCamera>(sim::CubeRenderer(model, *intrinsics),
                                                            motion, cp);
       simulation.camera = camera.get();
@@ -307,8 +300,10 @@ void register_record(CLI::App& app) {
   cmd->add_option("--connect-timeout", o->connect_timeout_s, "Give up when no sample arrived by then (s)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--simulate", o->simulate, "Record a simulated cube with this motion (and ground truth)")
-      ->check(CLI::IsMember(choices(sim::motion_names())));
+  cmd->add_option("--simulate", o->simulate,
+                  "Record a simulated cube with this motion (and ground truth): rest, slow, fast, "
+                  "figure8, or script:FILE.csv (poses over time; --hold does not apply to it)")
+      ->check(motion_check());
   cmd->add_option("--seed", o->seed, "Seed of the simulation")->capture_default_str();
   cmd->add_option("--grip", o->grip, "Grip-force profile of the simulation")
       ->check(CLI::IsMember(choices(sim::GripProfile::names())))

@@ -1,24 +1,19 @@
 // `cubexr sim`: one or more simulated cubes on loopback until interrupted.
 #include <CLI/CLI.hpp>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "core/protocol/device_id.hpp"
 #include "core/protocol/endpoint.hpp"
 #include "core/sim/grip_profile.hpp"
 #include "core/sim/motion.hpp"
-#include "core/sim/synthetic_camera.hpp"
-#include "core/vision/camera_model.hpp"
-#include "core/vision/cube_model.hpp"
-#include "core/vision/mjpeg_server.hpp"
 #include "firmware/host/simulated_device.hpp"
 #include "tools/commands.hpp"
 #include "tools/interrupt.hpp"
+#include "tools/sim_rig/sim_camera_server.hpp"
 
 namespace cubexr::tools {
 namespace {
@@ -48,53 +43,14 @@ struct SimOptions {
   std::string cube_path = std::string(CUBEXR_MANIFEST_DIR) + "/cube-default.json";
 };
 
-// Renders the first cube's motion as its camera sees it and serves the frames until stopped.
-class CameraServer {
- public:
-  CameraServer(const SimOptions& o, const fwhost::SimulatedDevice& device) {
-    vision::MjpegServer::Params server_params;
-    server_params.bind_address = o.camera_bind;
-    server_params.port = static_cast<uint16_t>(o.camera_port);
-    server_ = std::make_unique<vision::MjpegServer>(server_params);
-    sim::SyntheticCameraParams p;
-    p.fps = o.camera_fps;
-    p.t0_s = device.sim_time_s();  // the camera's frames follow the device's motion time
-    p.paced = true;
-    p.render.blur_px = 0.6;
-    p.render.read_noise = 2.0 / 255.0;
-    // The device owns the motion and outlives this server.
-    std::shared_ptr<const sim::Motion> motion(&device.cube().motion(), [](const sim::Motion*) {});
-    camera_ = std::make_unique<sim::SyntheticCamera>(
-        sim::CubeRenderer(vision::load_cube_model(o.cube_path), vision::load_intrinsics(o.intrinsics_path)),
-        motion, p);
-    thread_ = std::thread([this] { run(); });
-  }
-  ~CameraServer() {
-    stop_ = true;
-    if (thread_.joinable()) thread_.join();
-  }
-  CameraServer(const CameraServer&) = delete;
-  CameraServer& operator=(const CameraServer&) = delete;
-  std::string url() const { return server_->url(); }
-
- private:
-  void run() {
-    vision::Frame frame;
-    while (!stop_ && camera_->read(frame)) server_->publish(frame.image);
-  }
-  std::unique_ptr<vision::MjpegServer> server_;
-  std::unique_ptr<sim::SyntheticCamera> camera_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
-
 // Two 1 s ramps (SimulatedCube, pausing_motion.hpp) must fit in a move segment.
 constexpr double kMinPauseEvery_s = 2.0;
 
 int run_sim(const SimOptions& o) {
   const auto id = protocol::parse_device_id(o.id);
   if (!id) {
-    std::fprintf(stderr, "cubexr sim: --id '%s' is not a device id (12 hex digits, e.g. 02cbe0000001)\n",
+    std::fprintf(stderr,
+                 "cubexr sim: --id '%s' is not a device id (12 hex digits, e.g. 02cbe0000001)\n",
                  o.id.c_str());
     return 2;
   }
@@ -140,7 +96,9 @@ int run_sim(const SimOptions& o) {
                 protocol::to_string({bind->ip, devices.back()->port()}).c_str(), o.motion.c_str(),
                 static_cast<unsigned long long>(p.cube.seed), o.grip.c_str(), o.rate_hz);
     if (i == 0) {
-      if (o.pause_every_s > 0.0 && o.pause_for_s > 0.0) {
+      if (sim::is_script_motion(o.motion)) {
+        std::printf("  playing the script as written (no start hold, no pauses)\n");
+      } else if (o.pause_every_s > 0.0 && o.pause_for_s > 0.0) {
         std::printf("  still for %g s, then %g s still after every %g s of motion\n", o.hold_s,
                     o.pause_for_s, o.pause_every_s);
       } else {
@@ -148,10 +106,16 @@ int run_sim(const SimOptions& o) {
       }
     }
   }
-  std::unique_ptr<CameraServer> camera;
+  std::unique_ptr<SimCameraServer> camera;
   if (o.camera_port >= 0 && !devices.empty()) {
+    SimCameraParams cp;
+    cp.fps = o.camera_fps;
+    cp.bind_address = o.camera_bind;
+    cp.port = static_cast<uint16_t>(o.camera_port);
+    cp.intrinsics_path = o.intrinsics_path;
+    cp.cube_path = o.cube_path;
     try {
-      camera = std::make_unique<CameraServer>(o, *devices.front());
+      camera = std::make_unique<SimCameraServer>(*devices.front(), cp);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "cubexr sim: cannot start the simulated camera: %s\n", e.what());
       for (auto& d : devices) d->stop();
@@ -187,16 +151,21 @@ int run_sim(const SimOptions& o) {
 
 void register_sim(CLI::App& app) {
   auto opts = std::make_shared<SimOptions>();
-  CLI::App* cmd = app.add_subcommand("sim", "Run simulated cubes (firmware core on a simulated board, real UDP)");
+  CLI::App* cmd = app.add_subcommand(
+      "sim", "Run simulated cubes (firmware core on a simulated board, real UDP)");
   cmd->add_option("--id", opts->id, "Device id (MAC, 12 hex digits); cube i gets id + i")
       ->capture_default_str();
-  cmd->add_option("--port", opts->port, "UDP port (cube i on port + i; 0 = first free of 51730..51745)")
+  cmd->add_option("--port", opts->port,
+                  "UDP port (cube i on port + i; 0 = first free of 51730..51745)")
       ->check(CLI::Range(0, 65535))
       ->capture_default_str();
   cmd->add_option("--bind", opts->bind, "Address to listen on (0.0.0.0 to be found from the LAN)")
       ->capture_default_str();
-  cmd->add_option("--motion", opts->motion, "Ground-truth motion")
-      ->check(CLI::IsMember(choices(sim::motion_names())))
+  cmd->add_option("--motion", opts->motion,
+                  "Ground-truth motion: rest, slow, fast, figure8, or script:FILE.csv (poses over "
+                  "time, played as written: --hold and --pause-* do not apply; a grip_n column "
+                  "replaces --grip)")
+      ->check(motion_check())
       ->capture_default_str();
   cmd->add_option("--seed", opts->seed, "Seed of the motion, sensor errors and forces")
       ->capture_default_str();
@@ -219,7 +188,8 @@ void register_sim(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--camera-bind", opts->camera_bind, "Address the camera server listens on")
       ->capture_default_str();
-  cmd->add_option("--intrinsics", opts->intrinsics_path, "Simulated camera intrinsics (OpenCV YAML)")
+  cmd->add_option("--intrinsics", opts->intrinsics_path,
+                  "Simulated camera intrinsics (OpenCV YAML)")
       ->capture_default_str();
   cmd->add_option("--cube", opts->cube_path, "Cube model of the simulated cube (JSON)")
       ->capture_default_str();

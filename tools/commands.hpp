@@ -16,6 +16,7 @@
 
 namespace CLI {
 class App;
+class Validator;
 }  // namespace CLI
 
 namespace cubexr::protocol {
@@ -30,7 +31,10 @@ namespace cubexr::tools {
 //             [--cube MODEL.json]]
 void register_sim(CLI::App& app);
 
-// cubexr demo [--seconds S] [--motion NAME] [--grip NAME] [--seed N] [--mode M] [--json]
+// cubexr demo [--seconds S] [--motion NAME] [--grip NAME] [--seed N] [--hold S] [--rate HZ]
+//             [--table-period S] [--full-scale N] [--out DIR] [--intrinsics CAM.yaml]
+//             [--cube MODEL.json] [--runtime MANIFEST] [--probe PATH] [--layer auto|build|installed]
+//             [--json]   (tools/cmd_demo.cpp; exit 1 when the application never saw the cube)
 void register_demo(CLI::App& app);
 
 // cubexr discover [--timeout S] [--json] [--category C|H|S|G] [--target HOST:PORT]...
@@ -125,5 +129,8 @@ std::vector<double> number_list(const char* command, const std::string& option,
 
 // CLI11 choices from a list of names.
 std::vector<std::string> choices(const std::vector<std::string_view>& names);
+
+// The check of a --motion option: a named motion or script:FILE.csv (sim::motion_name_error).
+CLI::Validator motion_check();
 
 }  // namespace cubexr::tools

@@ -12,6 +12,7 @@
 
 #include "core/protocol/device_client.hpp"
 #include "core/protocol/endpoint.hpp"
+#include "core/sim/motion.hpp"
 
 #include "tools/commands.hpp"
 
@@ -107,6 +108,10 @@ std::vector<double> number_list(const char* command, const std::string& option,
 
 std::vector<std::string> choices(const std::vector<std::string_view>& names) {
   return {names.begin(), names.end()};
+}
+
+CLI::Validator motion_check() {
+  return CLI::Validator([](std::string& name) { return sim::motion_name_error(name); }, "MOTION");
 }
 
 }  // namespace cubexr::tools

@@ -7,7 +7,8 @@
 #   cubexr_e2e_test  pose vs truth after `cubexr register-camera`, squeeze vs the grip profile,
 #                    the profile-changed event, cube stopped -> inactive -> re-bound, core
 #                    validation clean, CUBEXR_LAYER_DISABLE=1 -> the runtime alone
-#                    (SERIAL: real-time behaviour; each case well under 60 s)
+#                    (SERIAL: real-time behaviour; each case well under 60 s);
+#                    `cubexr demo` (the real binary): its summary, CSV and plot
 if(NOT CUBEXR_TEST_RUNTIME_MANIFEST)
   message(WARNING "tests/e2e: no test runtime (CUBEXR_TEST_RUNTIME_MANIFEST): "
                   "cubexr_e2e_test is not built")
@@ -20,8 +21,8 @@ if(NOT TARGET cubexr OR NOT TARGET cubexr-probe)
 endif()
 
 cubexr_add_test(cubexr_e2e_test SERIAL THREADS
-  SOURCES driver_e2e_test.cpp e2e_fixture.cpp sim_host.cpp probe_process.cpp
-  LIBS cubexr_fw_host cubexr_sim_camera cubexr_vision cubexr_protocol JsonCpp::JsonCpp
+  SOURCES driver_e2e_test.cpp e2e_fixture.cpp demo_test.cpp
+  LIBS cubexr_sim_rig cubexr_probe_process JsonCpp::JsonCpp
   LABELS integration)
 target_include_directories(cubexr_e2e_test PRIVATE ${CUBEXR_ROOT})
 target_compile_definitions(cubexr_e2e_test PRIVATE

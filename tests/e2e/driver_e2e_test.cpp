@@ -62,7 +62,8 @@ Eigen::Isometry3d true_T_S_C() {
   return T;
 }
 
-Eigen::Isometry3d expected_T_S_B(const SimHost& sim, const Eigen::Isometry3d& T_S_C, double t_s) {
+Eigen::Isometry3d expected_T_S_B(const tools::SimRig& sim, const Eigen::Isometry3d& T_S_C,
+                                 double t_s) {
   return T_S_C * sim.T_C_W() * sim.T_W_B(to_ns(t_s));
 }
 
@@ -80,7 +81,7 @@ double percentile(std::vector<double> v, double p) {
 
 // Position-tracked rows against the truth at each row's t_host_s.
 // `lag_s` > 0 compares with the truth that much earlier (a diagnosis of latency, not the check).
-PoseStats pose_stats(const ProbeResult& r, const SimHost& sim, const Eigen::Isometry3d& T_S_C,
+PoseStats pose_stats(const ProbeResult& r, const tools::SimRig& sim, const Eigen::Isometry3d& T_S_C,
                      double lag_s = 0.0) {
   PoseStats s;
   std::vector<double> mm, deg;
@@ -105,9 +106,10 @@ PoseStats pose_stats(const ProbeResult& r, const SimHost& sim, const Eigen::Isom
 }
 
 void print_stats(const char* what, const PoseStats& s) {
-  std::printf("[e2e] %s: %zu position-tracked rows, position RMS %.2f mm, p95 %.2f, max %.2f; "
-              "orientation RMS %.3f deg, p95 %.3f, max %.3f\n",
-              what, s.rows, s.rms_mm, s.p95_mm, s.max_mm, s.rms_deg, s.p95_deg, s.max_deg);
+  std::printf(
+      "[e2e] %s: %zu position-tracked rows, position RMS %.2f mm, p95 %.2f, max %.2f; "
+      "orientation RMS %.3f deg, p95 %.3f, max %.3f\n",
+      what, s.rows, s.rms_mm, s.p95_mm, s.max_mm, s.rms_deg, s.p95_deg, s.max_deg);
 }
 
 size_t count_if_rows(const ProbeResult& r, bool (*pred)(const ProbeRow&)) {
@@ -132,13 +134,13 @@ TEST_F(DriverE2eTest, PoseFollowsTheTruthAfterRegistration) {
     std::ofstream pairs(pairs_path);
     pairs << "p_C_x,p_C_y,p_C_z,p_S_x,p_S_y,p_S_z\n";
     pairs.precision(9);
-    const Eigen::Vector3d places[] = {{-0.12, -0.08, 0.0}, {0.12, -0.08, 0.05},
-                                      {0.12, 0.08, 0.0}, {-0.12, 0.08, 0.1}};
+    const Eigen::Vector3d places[] = {
+        {-0.12, -0.08, 0.0}, {0.12, -0.08, 0.05}, {0.12, 0.08, 0.0}, {-0.12, 0.08, 0.1}};
     for (const Eigen::Vector3d& place : places) {
-      SimHostParams params = sim_params(true);
-      params.cube_offset_C = place;
+      tools::SimRigParams params = sim_params(true);
+      params.camera_params.cube_offset_C = place;
       params.start_hold_s = 3.0;
-      SimHost sim(params);
+      tools::SimRig sim(params);
       write_config(sim, T_S_C_configured);
       const ProbeResult r = run_probe({"--rate", "30", "--duration", "3"});
       ASSERT_EQ(r.exit_code, 0) << describe(r);
@@ -154,9 +156,10 @@ TEST_F(DriverE2eTest, PoseFollowsTheTruthAfterRegistration) {
         sum_true += expected_T_S_B(sim, T_S_C_true, row.t_host_s).translation();
         ++n;
       }
-      std::printf("[e2e] registration place (%.2f, %.2f, %.2f): %d rows at rest; vs truth RMS "
-                  "%.2f mm, %.3f deg\n",
-                  place.x(), place.y(), place.z(), n, at_rest.rms_mm, at_rest.rms_deg);
+      std::printf(
+          "[e2e] registration place (%.2f, %.2f, %.2f): %d rows at rest; vs truth RMS "
+          "%.2f mm, %.3f deg\n",
+          place.x(), place.y(), place.z(), n, at_rest.rms_mm, at_rest.rms_deg);
       ASSERT_GE(n, 5) << describe(r);
       const Eigen::Vector3d p_C = T_S_C_configured.inverse() * (sum_probe / n);
       const Eigen::Vector3d p_S = sum_true / n;
@@ -182,7 +185,7 @@ TEST_F(DriverE2eTest, PoseFollowsTheTruthAfterRegistration) {
               registration_deg);
 
   // The second run with the written configuration; only the new simulation's endpoints change.
-  SimHost sim(sim_params(true));
+  tools::SimRig sim(sim_params(true));
   config["device"]["id"] = sim.endpoint();
   config["camera"]["source"] = sim.camera_url();
   write_config_json(config);
@@ -200,8 +203,10 @@ TEST_F(DriverE2eTest, PoseFollowsTheTruthAfterRegistration) {
       best_lag_s = lag;
     }
   }
-  std::printf("[e2e] run 2 best fit at a lag of %.0f ms: position RMS %.2f mm, orientation RMS "
-              "%.3f deg\n", best_lag_s * 1e3, best.rms_mm, best.rms_deg);
+  std::printf(
+      "[e2e] run 2 best fit at a lag of %.0f ms: position RMS %.2f mm, orientation RMS "
+      "%.3f deg\n",
+      best_lag_s * 1e3, best.rms_mm, best.rms_deg);
   ASSERT_GE(after.rows, 60u) << describe(r);
   // RMS over the position-tracked rows (p95 and max are printed: single rows right after a
   // camera dropout are worse).
@@ -218,9 +223,9 @@ TEST_F(DriverE2eTest, PoseFollowsTheTruthAfterRegistration) {
 
 TEST_F(DriverE2eTest, SqueezeFollowsTheGripProfile) {
   if (kSanitized) GTEST_SKIP() << kAccuracySkip;
-  SimHostParams params = sim_params(false);
+  tools::SimRigParams params = sim_params(false);
   params.start_hold_s = 0.5;
-  SimHost sim(params);
+  tools::SimRig sim(params);
   write_config(sim, default_T_S_C());
   const ProbeResult r = run_probe({"--rate", "50", "--duration", "12"});
   ASSERT_EQ(r.exit_code, 0) << describe(r);
@@ -276,10 +281,10 @@ TEST_F(DriverE2eTest, SqueezeFollowsTheGripProfile) {
     EXPECT_LE(off, kValueTolerance) << "t_host_s " << row->t_host_s << " squeeze " << s
                                     << " truth in [" << lo << ", " << hi << "]";
   }
-  std::printf("[e2e] squeeze: %zu rows, peak truth %.2f; best-fit lag %.0f ms: RMS %.4f, max "
-              "%.4f; worst distance from the truth's range over the %.0f ms window %.4f\n",
-              rows.size(), peak, best_lag_s * 1e3, best_rms, max_at_best, kWindowS * 1e3,
-              worst_window);
+  std::printf(
+      "[e2e] squeeze: %zu rows, peak truth %.2f; best-fit lag %.0f ms: RMS %.4f, max "
+      "%.4f; worst distance from the truth's range over the %.0f ms window %.4f\n",
+      rows.size(), peak, best_lag_s * 1e3, best_rms, max_at_best, kWindowS * 1e3, worst_window);
   EXPECT_LE(best_lag_s, kWindowS);
   EXPECT_LE(best_rms, 0.04);
 }
@@ -287,9 +292,9 @@ TEST_F(DriverE2eTest, SqueezeFollowsTheGripProfile) {
 // ---- 3. the interaction-profile-changed event ----------------------------------------------
 
 TEST_F(DriverE2eTest, ProfileChangedEventNamesTheCubesProfile) {
-  SimHostParams params = sim_params(false);
+  tools::SimRigParams params = sim_params(false);
   params.start_hold_s = 0.5;
-  SimHost sim(params);
+  tools::SimRig sim(params);
   write_config(sim, default_T_S_C());
   const ProbeResult r = run_probe({"--rate", "20", "--duration", "4"});
   ASSERT_EQ(r.exit_code, 0) << describe(r);
@@ -308,9 +313,9 @@ TEST_F(DriverE2eTest, ProfileChangedEventNamesTheCubesProfile) {
 // ---- 4. the cube stopped: inactive within 250 ms; a new one on the same port: active again -
 
 TEST_F(DriverE2eTest, StoppedCubeGoesInactiveAndComesBackAfterRebind) {
-  SimHostParams params = sim_params(false);
+  tools::SimRigParams params = sim_params(false);
   params.start_hold_s = 0.5;
-  auto sim = std::make_unique<SimHost>(params);
+  auto sim = std::make_unique<tools::SimRig>(params);
   params.port = sim->port();
   write_config(*sim, default_T_S_C());
   auto probe = start_probe({"--rate", "50", "--duration", "11"});
@@ -319,7 +324,7 @@ TEST_F(DriverE2eTest, StoppedCubeGoesInactiveAndComesBackAfterRebind) {
   std::this_thread::sleep_for(1500ms);
   sim.reset();  // frees the port
   const double t_restart = static_cast<double>(protocol::host_now_ns()) * 1e-9;
-  sim = std::make_unique<SimHost>(params);
+  sim = std::make_unique<tools::SimRig>(params);
   const ProbeResult r = probe->wait(40s);
   ASSERT_EQ(r.exit_code, 0) << describe(r);
 
@@ -356,9 +361,10 @@ TEST_F(DriverE2eTest, StoppedCubeGoesInactiveAndComesBackAfterRebind) {
       EXPECT_TRUE(row.all_active) << row.t_host_s;
     }
   }
-  std::printf("[e2e] stop -> every action inactive after %.0f ms (probe at 50 Hz); new cube -> "
-              "active again after %.0f ms\n",
-              (*first_inactive - t_stop) * 1e3, (*first_active_again - t_restart) * 1e3);
+  std::printf(
+      "[e2e] stop -> every action inactive after %.0f ms (probe at 50 Hz); new cube -> "
+      "active again after %.0f ms\n",
+      (*first_inactive - t_stop) * 1e3, (*first_active_again - t_restart) * 1e3);
 }
 
 // ---- 5. under Debian's core validation layer: no validation error --------------------------
@@ -366,29 +372,31 @@ TEST_F(DriverE2eTest, StoppedCubeGoesInactiveAndComesBackAfterRebind) {
 TEST_F(DriverE2eTest, CoreValidationReportsNoErrors) {
   if (!std::filesystem::exists(CUBEXR_E2E_CORE_VALIDATION_DIR))
     GTEST_SKIP() << "install openxr-layer-corevalidation";
-  SimHost sim(sim_params(true));
+  tools::SimRig sim(sim_params(true));
   write_config(sim, default_T_S_C());
   const std::string report = (root() / "core_validation.txt").string();
-  auto probe = start_probe({"--rate", "30", "--duration", "7"},
-                           {{"XR_API_LAYER_PATH", std::string(CUBEXR_E2E_CORE_VALIDATION_DIR)},
-                            {"XR_ENABLE_API_LAYERS",
-                             std::string("XR_APILAYER_LUNARG_core_validation")},
-                            {"XR_CORE_VALIDATION_EXPORT_TYPE", std::string("text")},
-                            {"XR_CORE_VALIDATION_FILE_NAME", report}});
+  auto probe =
+      start_probe({"--rate", "30", "--duration", "7"},
+                  {{"XR_API_LAYER_PATH", std::string(CUBEXR_E2E_CORE_VALIDATION_DIR)},
+                   {"XR_ENABLE_API_LAYERS", std::string("XR_APILAYER_LUNARG_core_validation")},
+                   {"XR_CORE_VALIDATION_EXPORT_TYPE", std::string("text")},
+                   {"XR_CORE_VALIDATION_FILE_NAME", report}});
   // Both layers are in the chain: the loader has mapped both libraries into the probe.
   std::this_thread::sleep_for(3s);
   const std::string maps = probe->memory_map();
   const ProbeResult r = probe->wait(40s);
   ASSERT_EQ(r.exit_code, 0) << describe(r);
   EXPECT_NE(maps.find("libXrApiLayer_core_validation.so"), std::string::npos) << maps;
-  EXPECT_NE(maps.find((home_->data_home() / "cubexr/lib/libXR_APILAYER_CUBEXR_instrumented_cube.so")
-                          .string()),
-            std::string::npos)
+  EXPECT_NE(
+      maps.find(
+          (home_->data_home() / "cubexr/lib/libXR_APILAYER_CUBEXR_instrumented_cube.so").string()),
+      std::string::npos)
       << maps;
   // ... and the cube was answered through them.
-  EXPECT_GT(count_if_rows(r, [](const ProbeRow& row) {
-              return row.profile.value_or("") == kCubeProfile && row.position_tracked;
-            }),
+  EXPECT_GT(count_if_rows(r,
+                          [](const ProbeRow& row) {
+                            return row.profile.value_or("") == kCubeProfile && row.position_tracked;
+                          }),
             0u)
       << describe(r);
   const std::string text = read_text(report);
@@ -401,9 +409,9 @@ TEST_F(DriverE2eTest, CoreValidationReportsNoErrors) {
 // ---- 6. CUBEXR_LAYER_DISABLE=1: the runtime alone ------------------------------------------
 
 TEST_F(DriverE2eTest, DisableVariableLeavesTheRuntimeAlone) {
-  SimHostParams params = sim_params(false);
+  tools::SimRigParams params = sim_params(false);
   params.start_hold_s = 0.5;
-  SimHost sim(params);
+  tools::SimRig sim(params);
   write_config(sim, default_T_S_C());
   std::this_thread::sleep_for(500ms);  // the cube is there to be found, were the layer loaded
   const ProbeResult r =

@@ -29,10 +29,10 @@ Eigen::Isometry3d pose_from_json(const Json::Value& v) {
   const Json::Value& p = v["p"];
   const Json::Value& q = v["q"];
   T.translation() = Eigen::Vector3d(p[0].asDouble(), p[1].asDouble(), p[2].asDouble());
-  T.linear() = Eigen::Quaterniond(q[0].asDouble(), q[1].asDouble(), q[2].asDouble(),
-                                  q[3].asDouble())
-                   .normalized()
-                   .toRotationMatrix();
+  T.linear() =
+      Eigen::Quaterniond(q[0].asDouble(), q[1].asDouble(), q[2].asDouble(), q[3].asDouble())
+          .normalized()
+          .toRotationMatrix();
   return T;
 }
 
@@ -41,9 +41,8 @@ PoseError pose_error(const ProbeRow& row, const Eigen::Isometry3d& expected) {
   const Eigen::Vector3d p(row.p[0], row.p[1], row.p[2]);
   e.position_m = (p - expected.translation()).norm();
   const Eigen::Quaterniond q(row.q_wxyz[0], row.q_wxyz[1], row.q_wxyz[2], row.q_wxyz[3]);
-  e.angle_rad = Eigen::AngleAxisd(Eigen::Quaterniond(expected.rotation()).inverse() *
-                                  q.normalized())
-                    .angle();
+  e.angle_rad =
+      Eigen::AngleAxisd(Eigen::Quaterniond(expected.rotation()).inverse() * q.normalized()).angle();
   return e;
 }
 
@@ -55,8 +54,7 @@ void DriverE2eTest::SetUp() {
   home_ = std::make_unique<test::IsolatedXrHome>("cubexr-e2e", CUBEXR_E2E_RUNTIME_MANIFEST);
   // 640x360 (the record/replay test's camera): a quarter of the default's pixels to render,
   // encode, decode and search, so that the pipeline keeps up on a loaded or sanitized machine.
-  intrinsics_path_ =
-      std::string(CUBEXR_E2E_SOURCE_DIR) + "/tests/integration/camera-640x360.yaml";
+  intrinsics_path_ = std::string(CUBEXR_E2E_SOURCE_DIR) + "/manifest/camera-640x360.yaml";
   // What the layer logs before it has read its configuration.
   env().set("CUBEXR_LOG_FILE", layer_log().string());
 
@@ -77,15 +75,16 @@ void DriverE2eTest::TearDown() {
   home_.reset();
 }
 
-SimHostParams DriverE2eTest::sim_params(bool camera) const {
-  SimHostParams p;
+tools::SimRigParams DriverE2eTest::sim_params(bool camera) const {
+  tools::SimRigParams p;
   p.camera = camera;
-  p.intrinsics_path = intrinsics_path_;
-  p.cube_path = std::string(CUBEXR_E2E_SOURCE_DIR) + "/manifest/cube-default.json";
+  p.name = "cubexr-e2e-sim";
+  p.camera_params.intrinsics_path = intrinsics_path_;
+  p.camera_params.cube_path = std::string(CUBEXR_E2E_SOURCE_DIR) + "/manifest/cube-default.json";
   return p;
 }
 
-void DriverE2eTest::write_config(const SimHost& sim, const Eigen::Isometry3d& T_S_C) {
+void DriverE2eTest::write_config(const tools::SimRig& sim, const Eigen::Isometry3d& T_S_C) {
   Json::Value c(Json::objectValue);
   c["device"]["id"] = sim.endpoint();
   if (!sim.camera_url().empty()) {
@@ -124,7 +123,7 @@ std::unique_ptr<ProbeProcess> DriverE2eTest::start_probe(const std::vector<std::
                                                          const ProbeProcess::Env& env) {
   const fs::path dir = root() / ("probe" + std::to_string(probe_runs_++));
   fs::create_directories(dir);
-  return std::make_unique<ProbeProcess>(args, env, dir.string());
+  return std::make_unique<ProbeProcess>(CUBEXR_E2E_PROBE, args, env, dir.string());
 }
 
 ProbeResult DriverE2eTest::run_probe(const std::vector<std::string>& args,

@@ -16,12 +16,12 @@
 #include <string>
 #include <vector>
 
-#include "tests/e2e/probe_process.hpp"
-#include "tests/e2e/sim_host.hpp"
 #include "tests/support/isolated_xr_home.hpp"
 #include "tests/support/scoped_env.hpp"
 #include "tests/support/shell.hpp"
 #include "tests/support/text_file.hpp"
+#include "tools/probe/probe_process.hpp"
+#include "tools/sim_rig/sim_rig.hpp"
 
 namespace cubexr::e2e {
 
@@ -33,6 +33,9 @@ using cubexr::test::run_shell;
 using cubexr::test::sh_quote;
 using cubexr::test::ShellResult;
 using cubexr::test::write_text;
+using cubexr::tools::probe::ProbeProcess;
+using cubexr::tools::probe::ProbeResult;
+using cubexr::tools::probe::ProbeRow;
 
 // {"p": [x, y, z], "q": [w, x, y, z]} <-> Isometry3d.
 Json::Value pose_to_json(const Eigen::Isometry3d& T);
@@ -53,9 +56,9 @@ class DriverE2eTest : public ::testing::Test {
 
   // The simulated cube for this test, with the camera intrinsics and cube model the layer is
   // configured with.
-  SimHostParams sim_params(bool camera) const;
+  tools::SimRigParams sim_params(bool camera) const;
   // Writes $XDG_CONFIG_HOME/cubexr/config.json for `sim` with the camera registered at T_S_C.
-  void write_config(const SimHost& sim, const Eigen::Isometry3d& T_S_C);
+  void write_config(const tools::SimRig& sim, const Eigen::Isometry3d& T_S_C);
   Json::Value read_config() const;
   void write_config_json(const Json::Value& config);
 

@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "tests/support/temp_dir.hpp"
-#include "tests/support/child_process.hpp"
+#include "tools/child_process.hpp"
 
 extern char** environ;
 
@@ -104,7 +104,7 @@ ProbeRun run_probe(const std::vector<std::string>& args, const Env& env = {},
   std::vector<std::string> argv{CUBEXR_PROBE_EXECUTABLE};
   argv.insert(argv.end(), args.begin(), args.end());
   int spawned = 0;
-  const pid_t pid = cubexr::test::spawn_with_output(std::move(argv), child_environment(env),
+  const pid_t pid = cubexr::tools::spawn_with_output(std::move(argv), child_environment(env),
                                                     out_path, err_path, &spawned);
   if (spawned != 0) {
     ADD_FAILURE() << "posix_spawn " << CUBEXR_PROBE_EXECUTABLE << ": " << spawned;

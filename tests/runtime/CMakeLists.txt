@@ -32,8 +32,9 @@ cubexr_warnings(cubexr_test_runtime)
 set(CUBEXR_TEST_RUNTIME_MANIFEST ${CMAKE_BINARY_DIR}/tests/runtime/cubexr_test_runtime.json)
 file(GENERATE OUTPUT ${CUBEXR_TEST_RUNTIME_MANIFEST}
   INPUT ${CMAKE_CURRENT_SOURCE_DIR}/cubexr_test_runtime.json.in)
-# Other parts (probe, end-to-end tests, demo) reach the runtime through these.
-set(CUBEXR_TEST_RUNTIME_MANIFEST ${CUBEXR_TEST_RUNTIME_MANIFEST} PARENT_SCOPE)
+# Other parts (probe, end-to-end tests, cubexr demo, bench_layer) reach the runtime through this.
+set(CUBEXR_TEST_RUNTIME_MANIFEST ${CUBEXR_TEST_RUNTIME_MANIFEST}
+  CACHE INTERNAL "build-tree manifest of the headless test runtime (XR_RUNTIME_JSON)")
 
 # An empty folder for XR_API_LAYER_PATH / XDG_* so that no installed layer sits between the
 # tests and the runtime.

@@ -1,7 +1,8 @@
 # cubexr-probe: a headless OpenXR application over the real Khronos loader that prints what an
 # application sees (pose, flags, velocity, squeeze, select, profile) as JSON lines.
-#   cubexr_probe   options, the JSON line writer and the OpenXR session driver (tests use it)
-#   cubexr-probe   the executable
+#   cubexr_probe          options, the JSON line writer and the OpenXR session driver (tests use it)
+#   cubexr-probe          the executable
+#   cubexr_probe_process  the probe as a child process, its lines parsed (cubexr demo, the tests)
 include(GNUInstallDirs)
 
 add_library(cubexr_probe STATIC
@@ -20,5 +21,10 @@ cubexr_warnings(cubexr_probe)
 add_executable(cubexr-probe main.cpp)
 target_link_libraries(cubexr-probe PRIVATE cubexr_probe)
 cubexr_warnings(cubexr-probe)
+
+add_library(cubexr_probe_process STATIC probe_process.cpp)
+target_include_directories(cubexr_probe_process PUBLIC ${CUBEXR_ROOT})
+target_link_libraries(cubexr_probe_process PUBLIC JsonCpp::JsonCpp)
+cubexr_warnings(cubexr_probe_process)
 
 install(TARGETS cubexr-probe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,5 +1,4 @@
-#include "tests/e2e/probe_process.hpp"
-#include "tests/support/child_process.hpp"
+#include "tools/probe/probe_process.hpp"
 
 #include <fcntl.h>
 #include <json/reader.h>
@@ -14,9 +13,11 @@
 #include <sstream>
 #include <thread>
 
+#include "tools/child_process.hpp"
+
 extern char** environ;
 
-namespace cubexr::e2e {
+namespace cubexr::tools::probe {
 namespace {
 
 std::string slurp(const std::string& path) {
@@ -51,6 +52,8 @@ ProbeRow to_row(const Json::Value& v) {
   r.position_valid = flags["position_valid"].asBool();
   r.position_tracked = flags["position_tracked"].asBool();
   if (v["squeeze"].isNumeric()) r.squeeze = v["squeeze"].asDouble();
+  if (v["force"].isNumeric()) r.force = v["force"].asDouble();
+  if (v["click"].isBool()) r.click = v["click"].asBool();
   const Json::Value& active = v["active"];
   r.all_active = true;
   r.none_active = true;
@@ -63,9 +66,9 @@ ProbeRow to_row(const Json::Value& v) {
 
 }  // namespace
 
-ProbeProcess::ProbeProcess(const std::vector<std::string>& args, const Env& env,
-                           const std::string& dir)
-    : out_path_(dir + "/probe_stdout.txt"), err_path_(dir + "/probe_stderr.txt") {
+ProbeProcess::ProbeProcess(const std::string& probe, const std::vector<std::string>& args,
+                           const Env& env, const std::string& dir)
+    : probe_(probe), out_path_(dir + "/probe_stdout.txt"), err_path_(dir + "/probe_stderr.txt") {
   std::map<std::string, std::string> vars;
   for (char** e = environ; *e != nullptr; ++e) {
     const char* eq = std::strchr(*e, '=');
@@ -80,9 +83,9 @@ ProbeProcess::ProbeProcess(const std::vector<std::string>& args, const Env& env,
   }
   std::vector<std::string> env_s;
   for (const auto& [k, v] : vars) env_s.push_back(k + "=" + v);
-  std::vector<std::string> argv{CUBEXR_E2E_PROBE};
+  std::vector<std::string> argv{probe_};
   argv.insert(argv.end(), args.begin(), args.end());
-  pid_ = cubexr::test::spawn_with_output(std::move(argv), std::move(env_s), out_path_, err_path_);
+  pid_ = spawn_with_output(std::move(argv), std::move(env_s), out_path_, err_path_);
 }
 
 ProbeProcess::~ProbeProcess() {
@@ -96,31 +99,57 @@ std::string ProbeProcess::memory_map() const {
   return pid_ > 0 ? slurp("/proc/" + std::to_string(pid_) + "/maps") : std::string();
 }
 
+bool ProbeProcess::poll(ProbeResult& fresh) {
+  if (pid_ > 0 && waitpid(pid_, &status_, WNOHANG) == pid_) {
+    pid_ = -1;
+    exited_ = true;
+  }
+  std::ifstream in(out_path_, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(polled_bytes_));
+  std::ostringstream s;
+  s << in.rdbuf();
+  const std::string text = s.str();
+  const size_t end = text.rfind('\n');
+  if (end != std::string::npos) {
+    parse_probe_lines(text.substr(0, end + 1), fresh);
+    polled_bytes_ += end + 1;
+  }
+  return pid_ > 0;
+}
+
+void ProbeProcess::interrupt() {
+  if (pid_ > 0) kill(pid_, SIGINT);
+}
+
 ProbeResult ProbeProcess::wait(std::chrono::milliseconds timeout) {
   ProbeResult result;
-  if (pid_ <= 0) {
-    result.err = "posix_spawn " CUBEXR_E2E_PROBE " failed";
+  if (pid_ <= 0 && !exited_) {
+    result.err = "posix_spawn " + probe_ + " failed";
     return result;
   }
   const auto deadline = std::chrono::steady_clock::now() + timeout;
-  int status = 0;
-  for (;;) {
-    if (waitpid(pid_, &status, WNOHANG) == pid_) break;
+  while (pid_ > 0) {
+    if (waitpid(pid_, &status_, WNOHANG) == pid_) break;
     if (std::chrono::steady_clock::now() >= deadline) {
       kill(pid_, SIGKILL);
-      waitpid(pid_, &status, 0);
+      waitpid(pid_, &status_, 0);
       result.err = "(killed after " + std::to_string(timeout.count()) + " ms)\n";
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   pid_ = -1;
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  exited_ = true;
+  result.exit_code = WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
   result.out = slurp(out_path_);
   result.err += slurp(err_path_);
+  parse_probe_lines(result.out, result);
+  return result;
+}
 
+void parse_probe_lines(const std::string& text, ProbeResult& result) {
   Json::CharReaderBuilder builder;
-  std::istringstream lines(result.out);
+  std::istringstream lines(text);
   std::string line;
   while (std::getline(lines, line)) {
     Json::Value v;
@@ -134,7 +163,6 @@ ProbeResult ProbeProcess::wait(std::chrono::milliseconds timeout) {
       result.rows.push_back(to_row(v));
     }
   }
-  return result;
 }
 
 std::string describe(const ProbeResult& r) {
@@ -143,4 +171,4 @@ std::string describe(const ProbeResult& r) {
          r.out.substr(0, 3000);
 }
 
-}  // namespace cubexr::e2e
+}  // namespace cubexr::tools::probe

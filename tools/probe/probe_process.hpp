@@ -1,7 +1,8 @@
 // cubexr-probe as the application: a child process with this process's environment plus a few
 // variables, its stdout (one JSON object per line) and stderr captured in files, parsed with
-// jsoncpp when it ends. Started and waited for separately, so that a test can change the
-// simulated cube while the probe runs.
+// jsoncpp (while it runs with poll(), when it ends with wait()). Started and waited for
+// separately, so that `cubexr demo` prints a live table and a test can change the simulated cube
+// while the probe runs.
 #pragma once
 
 #include <json/value.h>
@@ -13,9 +14,9 @@
 #include <utility>
 #include <vector>
 
-namespace cubexr::e2e {
+namespace cubexr::tools::probe {
 
-// One sample line of the probe, in the fields the tests read (tools/probe --help).
+// One sample line of the probe, in the fields its readers use (cubexr-probe --help).
 struct ProbeRow {
   double t_host_s = 0.0;  // the instant the row is located at, CLOCK_MONOTONIC seconds
   std::optional<std::string> profile;
@@ -25,6 +26,8 @@ struct ProbeRow {
   bool orientation_valid = false, orientation_tracked = false;
   bool position_valid = false, position_tracked = false;
   std::optional<double> squeeze;
+  std::optional<double> force;
+  std::optional<bool> click;
   // Every action (grip, aim, squeeze, force, click, select) active / none active.
   bool all_active = false;
   bool none_active = true;
@@ -42,9 +45,10 @@ class ProbeProcess {
  public:
   using Env = std::vector<std::pair<std::string, std::optional<std::string>>>;
 
-  // Spawns the probe with `args`; `env` is applied on top of this process's environment
-  // (nullopt unsets). Output goes to files in `dir`.
-  ProbeProcess(const std::vector<std::string>& args, const Env& env, const std::string& dir);
+  // Spawns the probe executable `probe` with `args`; `env` is applied on top of this process's
+  // environment (nullopt unsets). Output goes to files in `dir`.
+  ProbeProcess(const std::string& probe, const std::vector<std::string>& args, const Env& env,
+               const std::string& dir);
   // Kills a child still running (a failed test must not leave it behind).
   ~ProbeProcess();
   ProbeProcess(const ProbeProcess&) = delete;
@@ -53,15 +57,31 @@ class ProbeProcess {
   // The child's memory map (/proc/PID/maps) while it runs: which libraries the loader loaded.
   std::string memory_map() const;
 
-  // Waits for the child to exit (SIGKILL after `timeout`) and parses its output.
+  bool started() const { return pid_ > 0 || exited_; }
+  // While it runs: the lines completed since the last poll() (rows, events, bad lines; `out`,
+  // `err` and `exit_code` stay empty / -1). Returns false once the child has exited (the last
+  // lines are then in wait()).
+  bool poll(ProbeResult& fresh);
+  // Sends SIGINT (the probe ends its session cleanly and exits).
+  void interrupt();
+
+  // Waits for the child to exit (SIGKILL after `timeout`) and parses its output: every line,
+  // including those poll() returned.
   ProbeResult wait(std::chrono::milliseconds timeout);
 
  private:
+  std::string probe_;
   pid_t pid_ = -1;
+  bool exited_ = false;
+  int status_ = 0;
   std::string out_path_, err_path_;
+  size_t polled_bytes_ = 0;  // of stdout, up to the last complete line poll() parsed
 };
+
+// Parses probe output lines (complete lines only) into `into`.
+void parse_probe_lines(const std::string& text, ProbeResult& into);
 
 // The text of a run for a failure message: exit code, stderr, the first lines of stdout.
 std::string describe(const ProbeResult& result);
 
-}  // namespace cubexr::e2e
+}  // namespace cubexr::tools::probe

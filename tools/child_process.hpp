@@ -1,4 +1,5 @@
-// A child process for tests (the probe, the command line) with its stdout and stderr in files.
+// A child process (the probe, the command line) with its stdout and stderr in files: for
+// `cubexr demo` and the tests, which read what the child printed while or after it runs.
 #pragma once
 
 #include <fcntl.h>
@@ -9,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace cubexr::test {
+namespace cubexr::tools {
 
 // posix_spawn of argv[0] with `argv` and the environment `env` ("NAME=value" each). Returns the
 // child's pid, or -1 with posix_spawn's error in *error.
@@ -35,4 +36,4 @@ inline pid_t spawn_with_output(std::vector<std::string> argv, std::vector<std::s
   return spawned == 0 ? pid : -1;
 }
 
-}  // namespace cubexr::test
+}  // namespace cubexr::tools
