@@ -38,8 +38,17 @@ struct CubeHooks::SessionState {
   std::atomic<const SessionBindings*> bindings{nullptr};
   // The cube was present at the last sync; a change raises the profile-changed event.
   std::atomic<bool> present{false};
+  // The cube has been present in this session. Until then it is a missing device: the runtime's
+  // answers stand, also for actions bound to the cube's own profile, so that the application
+  // keeps its real controllers; once seen, a lost cube makes its own profile's actions inactive
+  // (the user holds it; it is coming back).
+  std::atomic<bool> seen{false};
   std::atomic<bool> profile_event_pending{false};
 };
+
+bool CubeHooks::cube_answers(const SessionState& s, bool cube_profile, bool present) {
+  return present || (cube_profile && s.seen.load(std::memory_order_acquire));
+}
 
 struct CubeHooks::CubeSpace {
   SessionState* session = nullptr;
@@ -52,10 +61,14 @@ namespace {
 
 ActionKind kind_of(XrActionType type) {
   switch (type) {
-    case XR_ACTION_TYPE_BOOLEAN_INPUT: return ActionKind::kBoolean;
-    case XR_ACTION_TYPE_FLOAT_INPUT: return ActionKind::kFloat;
-    case XR_ACTION_TYPE_POSE_INPUT: return ActionKind::kPose;
-    default: return ActionKind::kOther;
+    case XR_ACTION_TYPE_BOOLEAN_INPUT:
+      return ActionKind::kBoolean;
+    case XR_ACTION_TYPE_FLOAT_INPUT:
+      return ActionKind::kFloat;
+    case XR_ACTION_TYPE_POSE_INPUT:
+      return ActionKind::kPose;
+    default:
+      return ActionKind::kOther;
   }
 }
 
@@ -73,8 +86,7 @@ XrPosef to_pose(const Eigen::Isometry3d& T) {
   XrPosef pose;
   pose.orientation = {static_cast<float>(q.x()), static_cast<float>(q.y()),
                       static_cast<float>(q.z()), static_cast<float>(q.w())};
-  pose.position = {static_cast<float>(T.translation().x()),
-                   static_cast<float>(T.translation().y()),
+  pose.position = {static_cast<float>(T.translation().x()), static_cast<float>(T.translation().y()),
                    static_cast<float>(T.translation().z())};
   return pose;
 }
@@ -123,7 +135,9 @@ XrSpaceLocationFlags compose_flags(XrSpaceLocationFlags a, XrSpaceLocationFlags 
 CubeHooks::CubeHooks(CubeHooksParams params, std::shared_ptr<const CubeSource> source)
     : params_(std::move(params)), source_(std::move(source)) {}
 
-CubeHooks::~CubeHooks() { on_instance_destroying(); }
+CubeHooks::~CubeHooks() {
+  on_instance_destroying();
+}
 
 void CubeHooks::on_layer_ready(CubeLayer& layer) {
   layer_ = &layer;
@@ -151,10 +165,11 @@ void CubeHooks::on_session_created(const SessionRecord& session) {
   XrResult r = next.xrCreateReferenceSpace(session.handle, &info, &state->registration_space);
   if (XR_FAILED(r)) {
     // STAGE is optional in OpenXR: LOCAL is always there (the registration then is in LOCAL).
-    layer_log().warn("session {}: the registration space ({}) is not supported ({}); the camera "
-                     "is placed in LOCAL instead",
-                     static_cast<const void*>(session.handle),
-                     static_cast<int>(params_.registration_space), static_cast<int>(r));
+    layer_log().warn(
+        "session {}: the registration space ({}) is not supported ({}); the camera "
+        "is placed in LOCAL instead",
+        static_cast<const void*>(session.handle), static_cast<int>(params_.registration_space),
+        static_cast<int>(r));
     info.referenceSpaceType = XR_REFERENCE_SPACE_TYPE_LOCAL;
     r = next.xrCreateReferenceSpace(session.handle, &info, &state->registration_space);
     if (XR_FAILED(r)) {
@@ -321,14 +336,21 @@ float input_value(CubeInput input, const tracker::PoseSnapshot& s, double full_s
     return static_cast<float>(std::clamp(s.channel_force_n[i] / full_scale_n, 0.0, 1.0));
   };
   switch (input) {
-    case CubeInput::kSqueezeValue: return static_cast<float>(s.squeeze);
-    case CubeInput::kSqueezeForce: return static_cast<float>(s.force_above_click);
-    case CubeInput::kSqueezeClick: return s.click ? 1.0f : 0.0f;
-    case CubeInput::kFsr0: return sensor(0);
-    case CubeInput::kFsr1: return sensor(1);
-    case CubeInput::kFsr2: return sensor(2);
+    case CubeInput::kSqueezeValue:
+      return static_cast<float>(s.squeeze);
+    case CubeInput::kSqueezeForce:
+      return static_cast<float>(s.force_above_click);
+    case CubeInput::kSqueezeClick:
+      return s.click ? 1.0f : 0.0f;
+    case CubeInput::kFsr0:
+      return sensor(0);
+    case CubeInput::kFsr1:
+      return sensor(1);
+    case CubeInput::kFsr2:
+      return sensor(2);
     case CubeInput::kGripPose:
-    case CubeInput::kAimPose: return 1.0f;
+    case CubeInput::kAimPose:
+      return 1.0f;
   }
   return 0.0f;
 }
@@ -344,6 +366,7 @@ void CubeHooks::after_sync_actions(XrSession session, const XrActionsSyncInfo& i
   if (b == nullptr) return;
   const tracker::PoseSnapshot snapshot = source_->latest();
   const bool present = cube_present(snapshot);
+  if (present) state->seen.store(true, std::memory_order_release);
   if (present != state->present.exchange(present)) state->profile_event_pending.store(true);
   // XR_SESSION_NOT_FOCUSED: every action inactive, as a runtime must report.
   const bool focused = result == XR_SUCCESS;
@@ -357,8 +380,8 @@ void CubeHooks::after_sync_actions(XrSession session, const XrActionsSyncInfo& i
       if (a.actionSet == slot->action_set && subaction_matches(a.subactionPath)) set_active = true;
     }
     const bool active = focused && set_active && (is_pose(slot->input) ? present : grip_known);
-    const float value = active ? input_value(slot->input, snapshot, params_.force_full_scale_n)
-                               : 0.0f;
+    const float value =
+        active ? input_value(slot->input, snapshot, params_.force_full_scale_n) : 0.0f;
     const bool was_active = slot->active.load(std::memory_order_relaxed);
     const float was = slot->value.load(std::memory_order_relaxed);
     const bool changed = active && was_active && value != was;
@@ -378,10 +401,11 @@ const CubeHooks::Slot* CubeHooks::answering_slot(XrSession session,
   const SessionState* s = sessions_.find(session);
   const Slot* slot = s ? find_slot(*s, info.action, info.subactionPath) : nullptr;
   if (slot == nullptr) return nullptr;
-  // The cube's answer replaces the runtime's always for its own profile; for an emulated one
-  // while the cube is there.
+  // The cube's answer replaces the runtime's for its own profile once the cube has been seen;
+  // otherwise while the cube is there (its slots are active then).
   const bool cube_profile = s->bindings.load(std::memory_order_acquire)->cube_profile;
-  return cube_profile || slot->active.load(std::memory_order_acquire) ? slot : nullptr;
+  return cube_answers(*s, cube_profile, slot->active.load(std::memory_order_acquire)) ? slot
+                                                                                      : nullptr;
 }
 
 namespace {
@@ -436,8 +460,12 @@ void CubeHooks::after_locate_space(XrSpace space, XrSpace base_space, XrTime tim
   const CubeSpace* b = spaces_.find(base_space);
   if (a == nullptr && b == nullptr) return;
   const CubeSpace& cube = a != nullptr ? *a : *b;
-  // An emulated controller the cube does not stand in for right now: the runtime's answer.
-  if (!cube.cube_profile && !cube_present(source_->latest())) return;
+  // A controller the cube does not stand in for right now: the runtime's answer.
+  const bool present = cube_present(source_->latest());
+  if (present && !cube.session->seen.load(std::memory_order_relaxed)) {
+    cube.session->seen.store(true, std::memory_order_release);
+  }
+  if (!cube_answers(*cube.session, cube.cube_profile, present)) return;
   XrSpaceVelocity* velocity = find_velocity(location);
   location.locationFlags = 0;
   if (velocity != nullptr) velocity->velocityFlags = 0;
@@ -467,14 +495,15 @@ void CubeHooks::after_locate_space(XrSpace space, XrSpace base_space, XrTime tim
     if (velocity != nullptr && (location.locationFlags & XR_SPACE_LOCATION_ORIENTATION_VALID_BIT)) {
       // The point X moves with the body: v = v_W_B + ω_W × (R_W_B p_B_X); both into X (the
       // runtime's reference spaces are taken as fixed in S).
-      const Eigen::Matrix3d R_X_W = T_X_S.rotation() * params_.T_S_C.rotation() *
-                                    snapshot.T_C_W().rotation();
+      const Eigen::Matrix3d R_X_W =
+          T_X_S.rotation() * params_.T_S_C.rotation() * snapshot.T_C_W().rotation();
       const Eigen::Matrix3d R_W_B = snapshot.q_W_B_quat().toRotationMatrix();
       const Eigen::Vector3d w_W = R_W_B * snapshot.w_B_vec();
       velocity->angularVelocity = to_vector(R_X_W * w_W);
       velocity->velocityFlags |= XR_SPACE_VELOCITY_ANGULAR_VALID_BIT;
       if (location.locationFlags & XR_SPACE_LOCATION_POSITION_VALID_BIT) {
-        const Eigen::Vector3d v_W = snapshot.v_W_B_vec() + w_W.cross(R_W_B * a->T_B_X.translation());
+        const Eigen::Vector3d v_W =
+            snapshot.v_W_B_vec() + w_W.cross(R_W_B * a->T_B_X.translation());
         velocity->linearVelocity = to_vector(R_X_W * v_W);
         velocity->velocityFlags |= XR_SPACE_VELOCITY_LINEAR_VALID_BIT;
       }
@@ -487,8 +516,7 @@ void CubeHooks::after_locate_space(XrSpace space, XrSpace base_space, XrTime tim
   location.locationFlags = compose_flags(other.locationFlags, flags);
 }
 
-void CubeHooks::after_get_current_interaction_profile(XrSession session,
-                                                      XrPath top_level_user_path,
+void CubeHooks::after_get_current_interaction_profile(XrSession session, XrPath top_level_user_path,
                                                       XrInteractionProfileState& state,
                                                       XrResult& result) {
   if (XR_FAILED(result) || top_level_user_path != hand_path_) return;
@@ -497,7 +525,7 @@ void CubeHooks::after_get_current_interaction_profile(XrSession session,
   if (b == nullptr || b->profile == XR_NULL_PATH) return;
   if (s->present.load()) {
     state.interactionProfile = b->profile;
-  } else if (b->cube_profile) {
+  } else if (cube_answers(*s, b->cube_profile, false)) {
     state.interactionProfile = XR_NULL_PATH;
   }
 }
@@ -525,7 +553,7 @@ bool CubeHooks::bound_sources(XrSession session, XrAction action,
   const SessionState* s = sessions_.find(session);
   const Slot* slot = s ? find_slot(*s, action, XR_NULL_PATH) : nullptr;
   if (slot == nullptr) return false;
-  if (!s->bindings.load()->cube_profile && !s->present.load()) return false;
+  if (!cube_answers(*s, s->bindings.load()->cube_profile, s->present.load())) return false;
   // The runtime's sources on the cube's hand give way to the cube's.
   const std::string hand_prefix = params_.hand_path + "/";
   for (XrPath source : runtime_sources) {
@@ -539,7 +567,7 @@ bool CubeHooks::input_source_name(XrSession session, const XrInputSourceLocalize
                                   std::string& name) {
   const SessionState* s = sessions_.find(session);
   const SessionBindings* b = s ? s->bindings.load(std::memory_order_acquire) : nullptr;
-  if (b == nullptr || (!b->cube_profile && !s->present.load())) return false;
+  if (b == nullptr || !cube_answers(*s, b->cube_profile, s->present.load())) return false;
   const auto slot = std::find_if(b->slots.begin(), b->slots.end(),
                                  [&](const auto& x) { return x->binding == info.sourcePath; });
   if (slot == b->slots.end()) return false;

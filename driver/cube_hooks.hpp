@@ -70,14 +70,13 @@ class CubeHooks final : public LayerHooks {
                               XrActionStateFloat& state, XrResult& result) override;
   void after_get_action_state(XrSession session, const XrActionStateGetInfo& info,
                               XrActionStatePose& state, XrResult& result) override;
-  void after_locate_space(XrSpace space, XrSpace base_space, XrTime time,
-                          XrSpaceLocation& location, XrResult& result) override;
+  void after_locate_space(XrSpace space, XrSpace base_space, XrTime time, XrSpaceLocation& location,
+                          XrResult& result) override;
   void after_get_current_interaction_profile(XrSession session, XrPath top_level_user_path,
                                              XrInteractionProfileState& state,
                                              XrResult& result) override;
   bool next_event(XrEventDataBuffer& event) override;
-  bool bound_sources(XrSession session, XrAction action,
-                     const std::vector<XrPath>& runtime_sources,
+  bool bound_sources(XrSession session, XrAction action, const std::vector<XrPath>& runtime_sources,
                      std::vector<XrPath>& sources) override;
   bool input_source_name(XrSession session, const XrInputSourceLocalizedNameGetInfo& info,
                          std::string& name) override;
@@ -92,6 +91,9 @@ class CubeHooks final : public LayerHooks {
   struct SessionState;
   struct CubeSpace;
 
+  // The cube answers in place of the runtime: while it is there, and for its own profile also
+  // while it is lost once seen (never seen: a missing device, the runtime's answers stand).
+  static bool cube_answers(const SessionState& s, bool cube_profile, bool present);
   const Slot* find_slot(const SessionState& session, XrAction action, XrPath subaction) const;
   // The slot whose state replaces the runtime's answer to `info`; nullptr: the runtime's stands.
   const Slot* answering_slot(XrSession session, const XrActionStateGetInfo& info,

@@ -218,6 +218,37 @@ TEST_F(CubeHooksTest, LostCubeMakesItsProfileInactive) {
   EXPECT_EQ(events(), 0);
 }
 
+TEST_F(CubeHooksTest, ACubeNeverSeenLeavesTheRuntimesControllerToTheApplication) {
+  // A configured cube that is not there (off, out of range): the application keeps the runtime's
+  // controller, also for actions bound to the cube's own profile.
+  suggest_cube();
+  suggest_simple();
+  attach();
+  g_fake.runtime_active = true;
+  g_fake.runtime_value = 1.0f;
+  g_fake.runtime_profile = kSimple;
+  cube_->snapshot = tracker::PoseSnapshot{};  // nothing from the device yet
+  ASSERT_EQ(sync(), XR_SUCCESS);
+  EXPECT_TRUE(bool_state(click_).isActive);  // the runtime's
+  EXPECT_TRUE(bool_state(click_).currentState);
+  EXPECT_EQ(current_profile(), kSimple);
+  EXPECT_EQ(events(), 0);
+
+  cube_->snapshot = tracked_cube();  // it comes: the cube answers (not clicked)
+  ASSERT_EQ(sync(), XR_SUCCESS);
+  EXPECT_EQ(events(), 1);
+  EXPECT_EQ(current_profile(), kCube);
+  EXPECT_FALSE(bool_state(click_).currentState);
+
+  cube_->snapshot.state = tracker::TrackingState::kLost;  // seen, then lost: inactive
+  cube_->snapshot.orientation_valid = false;
+  ASSERT_EQ(sync(), XR_SUCCESS);
+  EXPECT_FALSE(bool_state(click_).isActive);
+  EXPECT_FALSE(pose_state(grip_).isActive);
+  EXPECT_EQ(current_profile(), XR_NULL_PATH);
+  EXPECT_EQ(events(), 1);
+}
+
 TEST_F(CubeHooksTest, ForceSilentMakesTheGripInactiveButNotThePose) {
   suggest_cube();
   attach();
@@ -277,10 +308,9 @@ TEST_F(CubeHooksTest, LocatesTheCubeThroughTheRegistrationSpace) {
   // S in the base space: turned 90° about +y, 1 m up.
   const float h = std::sqrt(0.5f);
   g_fake.located_pose = {{0.0f, h, 0.0f, h}, {0.0f, 1.0f, 0.0f}};
-  g_fake.located_flags = XR_SPACE_LOCATION_ORIENTATION_VALID_BIT |
-                         XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT |
-                         XR_SPACE_LOCATION_POSITION_VALID_BIT |
-                         XR_SPACE_LOCATION_POSITION_TRACKED_BIT;
+  g_fake.located_flags =
+      XR_SPACE_LOCATION_ORIENTATION_VALID_BIT | XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT |
+      XR_SPACE_LOCATION_POSITION_VALID_BIT | XR_SPACE_LOCATION_POSITION_TRACKED_BIT;
   auto velocity = xr_struct<XrSpaceVelocity>(XR_TYPE_SPACE_VELOCITY);
   auto location = xr_struct<XrSpaceLocation>(XR_TYPE_SPACE_LOCATION);
   location.next = &velocity;
@@ -353,8 +383,8 @@ TEST_F(CubeHooksTest, BoundSourcesAndTheirNames) {
             XR_SUCCESS);
   EXPECT_EQ(source, p("/user/hand/right/input/squeeze/value"));
 
-  auto name_info = xr_struct<XrInputSourceLocalizedNameGetInfo>(
-      XR_TYPE_INPUT_SOURCE_LOCALIZED_NAME_GET_INFO);
+  auto name_info =
+      xr_struct<XrInputSourceLocalizedNameGetInfo>(XR_TYPE_INPUT_SOURCE_LOCALIZED_NAME_GET_INFO);
   name_info.sourcePath = source;
   name_info.whichComponents = XR_INPUT_SOURCE_LOCALIZED_NAME_USER_PATH_BIT |
                               XR_INPUT_SOURCE_LOCALIZED_NAME_INTERACTION_PROFILE_BIT |
@@ -365,9 +395,9 @@ TEST_F(CubeHooksTest, BoundSourcesAndTheirNames) {
   EXPECT_EQ(count, std::strlen("Right hand Instrumented cube Grip force") + 1);
   EXPECT_EQ(layer().get_input_source_localized_name(session_, &name_info, 3, &count, buffer),
             XR_ERROR_SIZE_INSUFFICIENT);
-  ASSERT_EQ(layer().get_input_source_localized_name(session_, &name_info, sizeof(buffer), &count,
-                                                    buffer),
-            XR_SUCCESS);
+  ASSERT_EQ(
+      layer().get_input_source_localized_name(session_, &name_info, sizeof(buffer), &count, buffer),
+      XR_SUCCESS);
   EXPECT_STREQ(buffer, "Right hand Instrumented cube Grip force");
 }
 
