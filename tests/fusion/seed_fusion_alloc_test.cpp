@@ -14,13 +14,14 @@ long g_allocations = 0;
 void* volatile g_sink = nullptr;  // keeps the probe allocation from being optimised away
 }  // namespace
 
-void* operator new(std::size_t size) {
+// Not inlined: GCC's -Wmismatched-new-delete misreads an inlined malloc/free pair.
+[[gnu::noinline]] void* operator new(std::size_t size) {
   if (g_counting) ++g_allocations;
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace cubexr::fusion {
 namespace {
