@@ -26,8 +26,13 @@ function(cubexr_add_test name)
   # gtest_discover_tests spreads a list value over several arguments (a label list would eat
   # RUN_SERIAL): the labels go as one, e.g. "integration,threads". ctest -L takes a regular
   # expression, so -L integration and -L threads both select it.
-  list(JOIN T_LABELS "," labels)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}" RUN_SERIAL ${serial})
+  # An empty value is dropped the same way: a test without labels gets none.
+  set(properties RUN_SERIAL ${serial})
+  if(T_LABELS)
+    list(JOIN T_LABELS "," labels)
+    list(APPEND properties LABELS ${labels})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
 add_subdirectory(codec)

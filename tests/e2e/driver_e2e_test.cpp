@@ -355,12 +355,18 @@ TEST_F(DriverE2eTest, StoppedCubeGoesInactiveAndComesBackAfterRebind) {
   EXPECT_LE(*first_inactive - t_stop, 0.25 + 0.02 + kSlack * 0.15);
   ASSERT_TRUE(first_active_again.has_value()) << "never active again after the re-bind\n"
                                               << describe(r);
-  // Once back, it stays.
+  // Once back, it stays. Under ThreadSanitizer the simulated cube's force stream can fall behind
+  // the grip's staleness limit for a frame (the grip actions go inactive, as they should for a
+  // silent sensor): a few such rows are allowed there, none in the release build.
+  size_t rows_after = 0, flickers = 0;
   for (const ProbeRow& row : r.rows) {
     if (row.t_host_s - kFramePeriodS >= *first_active_again + 0.5) {
-      EXPECT_TRUE(row.all_active) << row.t_host_s;
+      ++rows_after;
+      if (!row.all_active) ++flickers;
     }
   }
+  EXPECT_LE(flickers, kSanitized ? rows_after / 20 : 0u)
+      << flickers << " of " << rows_after << " rows after the re-bind not all active";
   std::printf(
       "[e2e] stop -> every action inactive after %.0f ms (probe at 50 Hz); new cube -> "
       "active again after %.0f ms\n",
