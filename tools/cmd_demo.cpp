@@ -169,28 +169,40 @@ struct DemoRow {
   double force_true_n = 0.0;
   double position_error_m = std::numeric_limits<double>::quiet_NaN();
   double angle_error_deg = std::numeric_limits<double>::quiet_NaN();
+  // Another profile answered (the runtime's controller: the layer leaves it to the application
+  // until the cube first appears): the row says nothing about the cube.
+  bool other_controller = false;
 };
 
 DemoRow compare(const ProbeRow& seen, const SimRig& rig, double t0_s) {
   DemoRow r;
   r.t_s = seen.t_host_s - t0_s;
   r.seen = seen;
+  if (seen.profile && *seen.profile != kCubeProfile) {
+    r.other_controller = true;
+    r.seen = ProbeRow{};
+    r.seen.t_host_s = seen.t_host_s;
+    r.seen.profile = seen.profile;
+  }
   const auto t_ns = static_cast<int64_t>(std::llround(seen.t_host_s * 1e9));
   const Eigen::Isometry3d T_W_B = rig.T_W_B(t_ns);
   r.p_true = T_W_B.translation();
   r.q_true = Eigen::Quaterniond(T_W_B.rotation());
   r.force_true_n = rig.grip_force_n(t_ns);
-  if (seen.has_p && seen.position_valid) {
-    r.position_error_m = (Eigen::Vector3d(seen.p[0], seen.p[1], seen.p[2]) - r.p_true).norm();
+  const ProbeRow& cube = r.seen;
+  if (cube.has_p && cube.position_valid) {
+    r.position_error_m = (Eigen::Vector3d(cube.p[0], cube.p[1], cube.p[2]) - r.p_true).norm();
   }
-  if (seen.has_q && seen.orientation_valid) {
-    const Eigen::Quaterniond q(seen.q_wxyz[0], seen.q_wxyz[1], seen.q_wxyz[2], seen.q_wxyz[3]);
+  if (cube.has_q && cube.orientation_valid) {
+    const Eigen::Quaterniond q(cube.q_wxyz[0], cube.q_wxyz[1], cube.q_wxyz[2], cube.q_wxyz[3]);
     r.angle_error_deg = q.normalized().angularDistance(r.q_true) * 180.0 / M_PI;
   }
   return r;
 }
 
-const char* tracking_state(const ProbeRow& r) {
+const char* tracking_state(const DemoRow& row) {
+  if (row.other_controller) return "runtime";
+  const ProbeRow& r = row.seen;
   if (r.position_tracked) return "tracked";
   if (r.position_valid) return "bridging";
   if (r.orientation_tracked) return "attitude";
@@ -215,7 +227,7 @@ void print_table_row(const DemoRow& r, double full_scale_n) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double grip_n = s.squeeze ? *s.squeeze * full_scale_n : nan;
   std::printf(
-      "%7.2f  %-8s  %8s %8s %8s  %7s %6s  %7s %7.2f %5s\n", r.t_s, tracking_state(s),
+      "%7.2f  %-8s  %8s %8s %8s  %7s %6s  %7s %7.2f %5s\n", r.t_s, tracking_state(r),
       cell(p ? s.p[0] * 1e3 : nan, "%.1f").c_str(), cell(p ? s.p[1] * 1e3 : nan, "%.1f").c_str(),
       cell(p ? s.p[2] * 1e3 : nan, "%.1f").c_str(), cell(r.position_error_m * 1e3, "%.2f").c_str(),
       cell(r.angle_error_deg, "%.2f").c_str(), cell(grip_n, "%.2f").c_str(), r.force_true_n,
@@ -276,7 +288,7 @@ void write_csv(const fs::path& path, const std::vector<DemoRow>& rows, double fu
     std::snprintf(line, sizeof line,
                   "%.4f,%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
                   "%.6f,%.4f,%.4f,%.4f,%s\n",
-                  r.t_s, tracking_state(s), s.has_p ? s.p[0] : nan, s.has_p ? s.p[1] : nan,
+                  r.t_s, tracking_state(r), s.has_p ? s.p[0] : nan, s.has_p ? s.p[1] : nan,
                   s.has_p ? s.p[2] : nan, s.has_q ? s.q_wxyz[0] : nan, s.has_q ? s.q_wxyz[1] : nan,
                   s.has_q ? s.q_wxyz[2] : nan, s.has_q ? s.q_wxyz[3] : nan, r.p_true.x(),
                   r.p_true.y(), r.p_true.z(), r.q_true.w(), r.q_true.x(), r.q_true.y(),

@@ -81,13 +81,19 @@ double percentile(std::vector<double> v, double p) {
 
 // Position-tracked rows against the truth at each row's t_host_s.
 // `lag_s` > 0 compares with the truth that much earlier (a diagnosis of latency, not the check).
+// Until the cube first appears the layer leaves the runtime's controller (the test runtime's
+// simple_controller at a fixed pose) to the application: only the cube's rows are compared.
+bool from_cube(const ProbeRow& row) {
+  return row.profile.value_or("") == kCubeProfile;
+}
+
 PoseStats pose_stats(const ProbeResult& r, const tools::SimRig& sim, const Eigen::Isometry3d& T_S_C,
                      double lag_s = 0.0) {
   PoseStats s;
   std::vector<double> mm, deg;
   double sum_mm2 = 0, sum_deg2 = 0;
   for (const ProbeRow& row : r.rows) {
-    if (!row.position_tracked || !row.has_p || !row.has_q) continue;
+    if (!from_cube(row) || !row.position_tracked || !row.has_p || !row.has_q) continue;
     const PoseError e = pose_error(row, expected_T_S_B(sim, T_S_C, row.t_host_s - lag_s));
     mm.push_back(e.position_m * 1e3);
     deg.push_back(e.angle_rad * kRadToDeg);
@@ -150,7 +156,7 @@ TEST_F(DriverE2eTest, PoseFollowsTheTruthAfterRegistration) {
       int n = 0;
       const PoseStats at_rest = pose_stats(r, sim, T_S_C_configured);
       for (const ProbeRow& row : r.rows) {
-        if (!row.position_tracked || !row.has_p) continue;
+        if (!from_cube(row) || !row.position_tracked || !row.has_p) continue;
         if (sim.speed_m_s(to_ns(row.t_host_s)) > 1e-6) continue;
         sum_probe += Eigen::Vector3d(row.p[0], row.p[1], row.p[2]);
         sum_true += expected_T_S_B(sim, T_S_C_true, row.t_host_s).translation();
@@ -212,8 +218,11 @@ TEST_F(DriverE2eTest, PoseFollowsTheTruthAfterRegistration) {
   // camera dropout are worse).
   EXPECT_LE(after.rms_mm, 5.0);
   EXPECT_LE(after.rms_deg, 1.0);
+  // Once the cube is there, every position-tracked row is the cube's.
+  bool cube_seen = false;
   for (const ProbeRow& row : r.rows) {
-    if (row.position_tracked) {
+    cube_seen = cube_seen || from_cube(row);
+    if (cube_seen && row.position_tracked) {
       EXPECT_EQ(row.profile.value_or(""), kCubeProfile);
     }
   }
