@@ -41,9 +41,9 @@
 #include <dlfcn.h>
 #include <json/value.h>
 #include <json/writer.h>
+#include <netinet/in.h>
 #include <openxr/openxr.h>
 #include <openxr/openxr_platform.h>
-#include <netinet/in.h>
 #include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
@@ -68,6 +68,8 @@
 #include <vector>
 
 #include "tests/support/isolated_xr_home.hpp"
+#include "tests/support/text_file.hpp"
+#include "tools/probe/xr_struct.hpp"
 #include "tools/sim_rig/sim_rig.hpp"
 
 #ifndef CUBEXR_BENCH_SOURCE_DIR
@@ -78,6 +80,8 @@ namespace {
 
 using namespace cubexr;
 using Clock = std::chrono::steady_clock;
+using tools::probe::copy_name;
+using tools::probe::xr_struct;
 
 constexpr const char* kCubeProfile = "/interaction_profiles/cubexr/instrumented_cube";
 constexpr const char* kSimpleProfile = "/interaction_profiles/khr/simple_controller";
@@ -134,26 +138,6 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const size_t n = v.size();
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-template <typename T>
-T xr_struct(XrStructureType type, void* next = nullptr) {
-  T s{};
-  s.type = type;
-  s.next = next;
-  return s;
-}
-
-void copy_name(char* dst, std::size_t size, const char* src) {
-  std::strncpy(dst, src, size - 1);
-  dst[size - 1] = '\0';
-}
-
-std::string read_file(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 void write_file(const std::filesystem::path& path, const std::string& text) {
@@ -367,8 +351,8 @@ void XrApp::suggest_bindings() {
     std::vector<XrActionSuggestedBinding> list;
     for (const auto& [a, component] : bindings)
       list.push_back({a, path((std::string(kRightHand) + component).c_str())});
-    auto info =
-        xr_struct<XrInteractionProfileSuggestedBinding>(XR_TYPE_INTERACTION_PROFILE_SUGGESTED_BINDING);
+    auto info = xr_struct<XrInteractionProfileSuggestedBinding>(
+        XR_TYPE_INTERACTION_PROFILE_SUGGESTED_BINDING);
     info.interactionProfile = path(profile);
     info.countSuggestedBindings = static_cast<uint32_t>(list.size());
     info.suggestedBindings = list.data();
@@ -456,7 +440,8 @@ Observed XrApp::observe() {
   if (!ok) throw std::runtime_error("a frame call failed");
   Observed o;
   auto profile = xr_struct<XrInteractionProfileState>(XR_TYPE_INTERACTION_PROFILE_STATE);
-  check(xrGetCurrentInteractionProfile(session_, hand_, &profile), "xrGetCurrentInteractionProfile");
+  check(xrGetCurrentInteractionProfile(session_, hand_, &profile),
+        "xrGetCurrentInteractionProfile");
   if (profile.interactionProfile != XR_NULL_PATH) {
     char text[XR_MAX_PATH_LENGTH] = {};
     uint32_t n = 0;
@@ -483,23 +468,27 @@ bool layer_mapped() {
 // ---- configurations ----
 
 enum class Config { kRuntimeAlone, kPassThrough, kDeviceAbsent, kActive };
-constexpr std::array kConfigs = {Config::kRuntimeAlone, Config::kPassThrough,
-                                 Config::kDeviceAbsent, Config::kActive};
+constexpr std::array kConfigs = {Config::kRuntimeAlone, Config::kPassThrough, Config::kDeviceAbsent,
+                                 Config::kActive};
 
 const char* config_name(Config c) {
   switch (c) {
-    case Config::kRuntimeAlone: return "1 runtime alone (CUBEXR_LAYER_DISABLE=1)";
-    case Config::kPassThrough: return "2a layer, pass-through (no configuration)";
-    case Config::kDeviceAbsent: return "2b layer, cube configured but absent";
-    case Config::kActive: return "3 layer active, cube present and aligned";
+    case Config::kRuntimeAlone:
+      return "1 runtime alone (CUBEXR_LAYER_DISABLE=1)";
+    case Config::kPassThrough:
+      return "2a layer, pass-through (no configuration)";
+    case Config::kDeviceAbsent:
+      return "2b layer, cube configured but absent";
+    case Config::kActive:
+      return "3 layer active, cube present and aligned";
   }
   return "?";
 }
 
 struct Round {
-  double ns_per_frame = 0.0;         // median of the batches
-  std::array<double, 4> call_ns{};   // per-call medians (clock read subtracted)
-  double tracked_fraction = 1.0;     // batches whose last frame had the position tracked
+  double ns_per_frame = 0.0;        // median of the batches
+  std::array<double, 4> call_ns{};  // per-call medians (clock read subtracted)
+  double tracked_fraction = 1.0;    // batches whose last frame had the position tracked
   Observed observed;
 };
 
@@ -538,7 +527,7 @@ class Bench {
   std::string intrinsics_;
   std::string cube_model_;
   double clock_ns_ = 0.0;
-  SilentPort silent_;  // the absent cube's port
+  SilentPort silent_;        // the absent cube's port
   bool layer_seen_ = false;  // the layer's library has been mapped (by a layered instance)
 };
 
@@ -578,9 +567,8 @@ void Bench::write_config(const std::string& device_id, const std::string& camera
 }
 
 void Bench::wait_tracked(XrApp& app) {
-  const auto deadline =
-      Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                         std::chrono::duration<double>(options_.track_timeout_s));
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(options_.track_timeout_s));
   Observed o;
   for (;;) {
     app.poll_events();
@@ -600,8 +588,9 @@ void Bench::wait_tracked(XrApp& app) {
 }
 
 void Bench::wait_moving(XrApp& app, const tools::SimRig& sim) {
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(options_.start_hold_s + 5.0));
+  const auto deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(options_.start_hold_s + 5.0));
   for (;;) {
     const int64_t now_ns = Clock::now().time_since_epoch().count();  // CLOCK_MONOTONIC
     if (sim.speed_m_s(now_ns) > 1e-6 || sim.rate_rad_s(now_ns) > 1e-6) return;
@@ -755,7 +744,9 @@ void print_results(const Options& o, const Bench& bench,
       "(grip in STAGE, velocity chained). %d rounds x %d frames per configuration, interleaved; "
       "ns/frame = median over rounds of the median %d-frame batch. Target: <= %.0f ns added.\n\n",
       o.rounds, o.frames, o.batch, kTargetAddedNs);
-  std::printf("| configuration | ns/frame | rounds min-max | added ns | ratio | target | what the app saw |\n");
+  std::printf(
+      "| configuration | ns/frame | rounds min-max | added ns | ratio | target | what the app saw "
+      "|\n");
   std::printf("| --- | ---: | ---: | ---: | ---: | --- | --- |\n");
   for (size_t c = 0; c < 4; ++c) {
     double lo = 1e300, hi = 0.0;
@@ -779,8 +770,8 @@ void print_results(const Options& o, const Bench& bench,
       tracked = t;
     }
     if (c == 0) {
-      std::printf("| %s | %.0f | %.0f-%.0f | — | 1.00 | baseline | %s |\n", config_name(kConfigs[c]),
-                  med[c], lo, hi, seen);
+      std::printf("| %s | %.0f | %.0f-%.0f | — | 1.00 | baseline | %s |\n",
+                  config_name(kConfigs[c]), med[c], lo, hi, seen);
     } else {
       const double added = med[c] - med[0];
       std::printf("| %s | %.0f | %.0f-%.0f | %+.0f | %.2f | %s | %s%s |\n",
@@ -792,7 +783,9 @@ void print_results(const Options& o, const Bench& bench,
       "\nPer call (ns, median over rounds of the per-call median; each call timed on its own, "
       "the clock read's %.0f ns subtracted; added vs the runtime alone in brackets):\n\n",
       bench.clock_read_ns());
-  std::printf("| configuration | xrSyncActions | xrGetActionStateFloat | xrGetActionStateBoolean | xrLocateSpace | sum |\n");
+  std::printf(
+      "| configuration | xrSyncActions | xrGetActionStateFloat | xrGetActionStateBoolean | "
+      "xrLocateSpace | sum |\n");
   std::printf("| --- | ---: | ---: | ---: | ---: | ---: |\n");
   for (size_t c = 0; c < 4; ++c) {
     std::printf("| %s |", config_name(kConfigs[c]));
@@ -841,7 +834,7 @@ int main(int argc, char** argv) {
       } catch (const std::exception& e) {
         std::fprintf(stderr, "bench_layer: round %d, %s: %s\n--- layer log %s\n%s\n", r + 1,
                      config_name(kConfigs[c]), e.what(), bench->log_path().c_str(),
-                     read_file(bench->log_path()).c_str());
+                     cubexr::test::read_text(bench->log_path()).c_str());
         return 1;
       }
       std::fprintf(stderr, "round %d/%d  %-45s %7.0f ns/frame  (%.1f s)\n", r + 1, options.rounds,

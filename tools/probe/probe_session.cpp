@@ -45,11 +45,6 @@ T event_as(const XrEventDataBuffer& buffer) {
   return event;
 }
 
-void copy_name(char* dst, std::size_t size, const char* src) {
-  std::strncpy(dst, src, size - 1);
-  dst[size - 1] = '\0';
-}
-
 // Sleeps until `when`, in short slices so that SIGINT/SIGTERM end an interruptible wait at
 // once. Waits while leaving are not interruptible (the signal is still set then; they are short).
 void sleep_until(Clock::time_point when, bool interruptible) {
