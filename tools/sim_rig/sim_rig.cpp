@@ -6,22 +6,22 @@
 
 namespace cubexr::tools {
 
-SimRig::SimRig(const SimRigParams& params) : params_(params) {
-  const vision::CubeModel model = vision::load_cube_model(params_.camera_params.cube_path);
+SimRig::SimRig(const SimRigParams& params) {
+  const vision::CubeModel model = vision::load_cube_model(params.camera_params.cube_path);
   fwhost::SimulatedDeviceParams device;
-  device.device_id = params_.device_id;
-  device.port = params_.port;
-  device.name = params_.name;
-  device.cube.motion = params_.motion;
-  device.cube.seed = params_.seed;
-  device.cube.grip = params_.grip;
-  device.cube.start_hold_s = params_.start_hold_s;
+  device.device_id = params.device_id;
+  device.port = params.port;
+  device.name = params.name;
+  device.cube.motion = params.motion;
+  device.cube.seed = params.seed;
+  device.cube.grip = params.grip;
+  device.cube.start_hold_s = params.start_hold_s;
   device.cube.T_B_I = model.T_B_I;  // the IMU where the cube model says it is
   device_ = std::make_unique<fwhost::SimulatedDevice>(device);
   device_->start();
-  if (!params_.camera) return;
+  if (!params.camera) return;
   try {
-    camera_ = std::make_unique<SimCameraServer>(*device_, params_.camera_params);
+    camera_ = std::make_unique<SimCameraServer>(*device_, params.camera_params);
   } catch (...) {
     device_->stop();
     throw;

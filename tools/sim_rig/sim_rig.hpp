@@ -62,7 +62,6 @@ class SimRig {
  private:
   double sim_time_s(int64_t t_ns) const;
 
-  SimRigParams params_;
   std::unique_ptr<fwhost::SimulatedDevice> device_;
   std::unique_ptr<SimCameraServer> camera_;
 };
