@@ -20,6 +20,7 @@ packages=(
   libcli11-dev                         # command line
   libspdlog-dev                        # logging
   shellcheck                           # lint of installer/install.sh (a test)
+  xvfb imagemagick xdotool             # the window tests: a virtual display, screenshots, window search
 )
 
 if [[ "${1:-}" == "--list" ]]; then

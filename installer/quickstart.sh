@@ -1,15 +1,19 @@
 #!/usr/bin/env bash
-# The README's two commands:
-#   bash installer/quickstart.sh demo   install what is missing, build, run the demo
-#   bash installer/quickstart.sh test   install what is missing, build, run the whole test suite
-# With CI=true warnings are errors.
+# The README's commands:
+#   bash installer/quickstart.sh demo        install what is missing, build, run the demo
+#   bash installer/quickstart.sh test        install what is missing, build, run the whole test suite
+#   bash installer/quickstart.sh studio      ... open `cubexr studio` on a simulated cube
+#   bash installer/quickstart.sh puzzletime  ... play PuzzleTime with a simulated cube playing itself
+# Without a display the two windows open on a virtual one (Xvfb) for 20 s and leave a screenshot
+# (studio.png, puzzletime.png). Arguments after the mode go to the command. With CI=true warnings
+# are errors.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 mode=${1:-}
 case "$mode" in
-  demo|test) ;;
-  *) echo "usage: bash installer/quickstart.sh demo|test" >&2; exit 2 ;;
+  demo|test|studio|puzzletime) ;;
+  *) echo "usage: bash installer/quickstart.sh demo|test|studio|puzzletime" >&2; exit 2 ;;
 esac
 shift
 
@@ -24,6 +28,19 @@ cmake --build --preset release -j "$jobs"
 
 if [[ "$mode" == "demo" ]]; then
   exec build/release/tools/cubexr demo "$@"
+fi
+if [[ "$mode" == "studio" || "$mode" == "puzzletime" ]]; then
+  if [[ "$mode" == "studio" ]]; then
+    args=(studio --simulate slow)
+  else
+    args=(puzzletime --simulate --autoplay)
+  fi
+  if [[ -z "${DISPLAY:-}${WAYLAND_DISPLAY:-}" ]]; then
+    echo "no display: $mode runs 20 s on a virtual one (Xvfb), then writes $mode.png" >&2
+    exec xvfb-run -a -s "-screen 0 1600x900x24" build/release/tools/cubexr "${args[@]}" \
+      --seconds 20 --screenshot "$mode.png" "$@"
+  fi
+  exec build/release/tools/cubexr "${args[@]}" "$@"
 fi
 
 # The whole suite: unit, integration (simulated cubes over loopback UDP), then a short fuzz run

@@ -1,4 +1,6 @@
 add_subdirectory(sim_rig)
+add_subdirectory(calibration)
+add_subdirectory(studio)
 
 # The `cubexr` command line. Each subcommand lives in its own cmd_<name>.cpp with a register_*
 # function (tools/commands.hpp); main.cpp registers them. The subcommands are a library so that
@@ -20,14 +22,17 @@ add_library(cubexr_tools STATIC
   cmd_replay.cpp
   cmd_sim.cpp
   cmd_stream.cpp
+  cmd_studio.cpp
   cmd_view.cpp
+  cmd_puzzletime.cpp
   console.cpp
   interrupt.cpp
   stream_loop.cpp
   vision_inputs.cpp
+  xr_app_paths.cpp
 )
 target_include_directories(cubexr_tools PUBLIC ${CUBEXR_ROOT})
-target_link_libraries(cubexr_tools PUBLIC cubexr_sim_rig cubexr_probe_process cubexr_plot cubexr_protocol cubexr_fw_host cubexr_imu cubexr_imu_plot
+target_link_libraries(cubexr_tools PUBLIC cubexr_sim_rig cubexr_studio cubexr_puzzletime_app cubexr_calibration_runs cubexr_probe_process cubexr_plot cubexr_protocol cubexr_fw_host cubexr_imu cubexr_imu_plot
   cubexr_vision cubexr_sim_camera cubexr_fusion cubexr_force cubexr_tracker CLI11::CLI11
   spdlog::spdlog JsonCpp::JsonCpp)
 target_compile_definitions(cubexr_tools PRIVATE CUBEXR_MANIFEST_DIR="${CUBEXR_ROOT}/manifest")

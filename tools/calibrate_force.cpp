@@ -8,11 +8,11 @@
 //    stable for --seconds-per-weight;
 //  * otherwise (or --no-prompt): waits until the voltage has been stable for --seconds-per-weight
 //    at a level different from the previous weight's (the weight has been changed and settled).
-// "Stable": max - min of the voltage over the window within max(20 mV, 2 % of its mean) — ~6 LSB
-// of the A0 input, wider than its noise, narrower than the step between two calibration loads.
-// The window's mean voltage is converted to a resistance with the divider the device reports
-// (hello supply_mv, divider_ohm). The voltage is averaged rather than the resistance because the
-// ADC noise is additive in volts and R(V) is convex: a mean of resistances is biased high.
+// "Stable": max - min of the voltage over the window within max(20 mV, 2 % of its mean)
+// (tools/calibration/stable_window.hpp). The window's mean voltage is converted to a resistance
+// with the divider the device reports (hello supply_mv, divider_ohm). The steps, the stable
+// detection and the fits are tools/calibration's ForceCalibrationRun (the studio runs the same);
+// this file reads the samples, prompts, prints the figures and saves (--plot: the fit as PNG).
 //
 // Offline: --input FILE.csv with columns force_n, channel, volts (one recorded reading a row,
 // header required), converted with --supply-v / --divider-ohm.
@@ -23,11 +23,9 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -41,19 +39,22 @@
 #include <vector>
 
 #include "core/force/force_calibration_file.hpp"
-#include "core/force/fsr_calibration.hpp"
 #include "core/force/fsr_divider.hpp"
 #include "core/imu/calibration_store.hpp"
+#include "core/plot/png_writer.hpp"
 #include "core/protocol/device_client.hpp"
 #include "core/protocol/device_id.hpp"
+#include "tools/calibration/force_calibration_run.hpp"
+#include "tools/calibration/text_format.hpp"
 #include "tools/commands.hpp"
 #include "tools/interrupt.hpp"
 
 namespace cubexr::tools {
 namespace {
 
-// A weight that never settles (or is never placed) gives up after this long.
-constexpr double kWeightTimeoutS = 120.0;
+using calibration::ForceCalibrationRun;
+using calibration::formatted;
+using Reading = ForceCalibrationRun::Reading;
 
 struct CalibrateForceOptions {
   std::string device;
@@ -62,6 +63,7 @@ struct CalibrateForceOptions {
   double seconds_per_weight = 3.0;
   std::string out;
   std::string input;
+  std::string plot;
   double supply_v = 3.3;
   double divider_ohm = 10e3;
   bool no_prompt = false;
@@ -70,22 +72,9 @@ struct CalibrateForceOptions {
   double connect_timeout_s = 3.0;
 };
 
-// One averaged reading of one channel under one load.
-struct Reading {
-  int channel = 0;
-  double force_n = 0;
-  double volts = 0;
-};
-
 [[noreturn]] void fail(int code, const std::string& message) {
   std::cerr << "cubexr calibrate force: " << message << "\n";
   throw CLI::RuntimeError(code);
-}
-
-std::string format(const char* pattern, double value) {
-  char text[64];
-  std::snprintf(text, sizeof text, pattern, value);
-  return text;
 }
 
 // "A4:CF:12:F0:E1:D2" and "a4cf12f0e1d2" name the same file (as cmd_calibrate.cpp).
@@ -166,47 +155,11 @@ std::vector<Reading> read_input(const std::string& path) {
   return readings;
 }
 
-// The voltage of one channel over a sliding window of `seconds`.
-class StableWindow {
- public:
-  explicit StableWindow(double seconds) : seconds_(seconds) {}
-  void clear() { samples_.clear(); }
-  void add(int64_t t_ns, double volts) {
-    samples_.emplace_back(t_ns, volts);
-    const auto span_ns = static_cast<int64_t>(seconds_ * 1e9);
-    // Keep one sample at or before t - span so the window covers the whole span.
-    while (samples_.size() > 2 && samples_[1].first <= t_ns - span_ns) samples_.pop_front();
-  }
-  bool full() const {
-    return samples_.size() >= 2 &&
-           samples_.back().first - samples_.front().first >= static_cast<int64_t>(seconds_ * 1e9);
-  }
-  double mean() const {
-    double sum = 0;
-    for (const auto& s : samples_) sum += s.second;
-    return samples_.empty() ? 0.0 : sum / static_cast<double>(samples_.size());
-  }
-  static double tolerance(double level_v) { return std::max(0.02, 0.02 * level_v); }
-  bool stable() const {
-    if (!full()) return false;
-    double lo = samples_.front().second, hi = lo;
-    for (const auto& s : samples_) {
-      lo = std::min(lo, s.second);
-      hi = std::max(hi, s.second);
-    }
-    return hi - lo <= tolerance(mean());
-  }
-
- private:
-  double seconds_;
-  std::deque<std::pair<int64_t, double>> samples_;
-};
-
 std::unique_ptr<protocol::DeviceClient> connect(const CalibrateForceOptions& o,
                                                 std::string& device_id,
                                                 force::FsrDivider::Params& divider) {
-  std::unique_ptr<protocol::DeviceClient> client = connect_device(
-      "calibrate force", o.device, o.targets, o.only_targets, o.connect_timeout_s);
+  std::unique_ptr<protocol::DeviceClient> client =
+      connect_device("calibrate force", o.device, o.targets, o.only_targets, o.connect_timeout_s);
   const protocol::DeviceInfo info = client->stats().device;
   if (!info.id.empty()) device_id = info.id;  // the file is named by the id the device reports
   divider = force::divider_params_from_hello(info.hello.supply_mv, info.hello.divider_ohm);
@@ -214,105 +167,64 @@ std::unique_ptr<protocol::DeviceClient> connect(const CalibrateForceOptions& o,
   return client;
 }
 
-// Records one stable reading of `channel` under the weight just placed.
-double record_weight(protocol::DeviceClient& client, const CalibrateForceOptions& o, int channel,
-                     double weight_n, bool interactive, std::optional<double> previous_v) {
-  std::cerr << "place " << format("%g", weight_n) << " N on channel " << channel
+int64_t steady_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+// Records the current step of `run`: prompts, waits for Enter (interactive), then feeds the
+// samples until the run has taken the step's reading.
+void record_step(protocol::DeviceClient& client, ForceCalibrationRun& run, bool interactive) {
+  const std::size_t step = run.progress().step;
+  std::cerr << run.current_step()->prompt
             << (interactive ? ", press Enter" : "; waiting for a stable reading") << std::endl;
   if (interactive) {
     std::string line;
     if (!std::getline(std::cin, line)) fail(1, "stdin closed before the weight was placed");
+    run.confirm();
   }
   protocol::ForceSample sample;
   while (client.pop_force(sample)) {
   }  // readings from before the weight was placed
-  StableWindow window(o.seconds_per_weight);
-  const auto start = std::chrono::steady_clock::now();
   int64_t last_sample_wall_ns = 0;
   while (!interrupted()) {
-    const double elapsed_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (elapsed_s > kWeightTimeoutS) {
-      fail(1, "channel " + std::to_string(channel) + ", " + format("%g", weight_n) +
-                  " N: no stable reading within " + format("%g", kWeightTimeoutS) + " s");
-    }
     if (!client.pop_force(sample)) {
-      const int64_t now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                 std::chrono::steady_clock::now().time_since_epoch())
-                                 .count();
+      const int64_t now_ns = steady_now_ns();
       if (last_sample_wall_ns == 0) last_sample_wall_ns = now_ns;
       if (now_ns - last_sample_wall_ns > 5'000'000'000) fail(1, "no force samples for 5 s");
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       continue;
     }
-    last_sample_wall_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                              std::chrono::steady_clock::now().time_since_epoch())
-                              .count();
-    if (sample.channel != channel || !std::isfinite(sample.volts)) continue;
-    window.add(sample.host_time_ns, sample.volts);
-    if (!window.stable()) continue;
-    const double mean = window.mean();
-    // Non-interactive: the previous weight's level is still "stable"; wait for the change.
-    if (!interactive && previous_v &&
-        std::abs(mean - *previous_v) <= StableWindow::tolerance(std::max(mean, *previous_v))) {
-      continue;
-    }
-    std::cerr << "  channel " << channel << ", " << format("%g", weight_n)
-              << " N: " << format("%.4f", mean) << " V" << std::endl;
-    return mean;
+    last_sample_wall_ns = steady_now_ns();
+    const calibration::Progress& p = run.add(sample);
+    if (!p.event.empty()) std::cerr << p.event << std::endl;
+    if (p.time_up) fail(1, run.failure());
+    if (p.step != step) return;
   }
   fail(1, "interrupted");
 }
 
-std::vector<Reading> record_live(const CalibrateForceOptions& o, const std::vector<int>& channels,
-                                 std::string& device_id, force::FsrDivider::Params& divider) {
-  std::unique_ptr<protocol::DeviceClient> client = connect(o, device_id, divider);
+std::unique_ptr<ForceCalibrationRun> record_live(const CalibrateForceOptions& o,
+                                                 ForceCalibrationRun::Params params,
+                                                 std::string& device_id) {
+  std::unique_ptr<protocol::DeviceClient> client = connect(o, device_id, params.divider);
   install_interrupt_handler();
-  const bool interactive = !o.no_prompt && ::isatty(::fileno(stdin)) != 0;
-  std::vector<Reading> readings;
+  params.wait_for_confirm = !o.no_prompt && ::isatty(::fileno(stdin)) != 0;
+  std::unique_ptr<ForceCalibrationRun> run;
   try {
-    for (const int channel : channels) {
-      std::optional<double> previous_v;
-      std::optional<double> previous_weight;
-      for (const double weight : o.weights_n) {
-        // The same weight twice in a row is a repeat: its level need not change.
-        if (previous_weight && *previous_weight == weight) previous_v.reset();
-        const double v = record_weight(*client, o, channel, weight, interactive, previous_v);
-        readings.push_back(Reading{channel, weight, v});
-        previous_v = v;
-        previous_weight = weight;
-      }
-      if (channels.size() > 1)
-        std::cerr << "remove the weight from channel " << channel << std::endl;
+    try {
+      run = std::make_unique<ForceCalibrationRun>(params);
+    } catch (const std::invalid_argument& error) {
+      fail(4, error.what());
     }
+    while (run->current_step() != nullptr) record_step(*client, *run, params.wait_for_confirm);
   } catch (...) {
     client->stop();
     throw;
   }
   client->stop();
-  return readings;
-}
-
-void print_fit(int channel, const force::FsrFit& fit, const force::FsrDivider& divider,
-               const std::vector<Reading>& readings) {
-  std::cout << "channel " << channel << ": k = " << format("%.1f", fit.params.k_ohm)
-            << " Ohm (R at 1 N), n = " << format("%.4f", fit.params.exponent) << ", zero above "
-            << format("%.0f", fit.params.zero_ohm) << " Ohm, residual "
-            << format("%.4f", fit.residual) << " (rms ln R, " << fit.points << " readings, "
-            << fit.forces << " loads)\n";
-  const force::FsrCalibration model(fit.params);
-  for (const Reading& r : readings) {
-    if (r.channel != channel) continue;
-    const double resistance = divider.resistance_ohm(r.volts);
-    const double f = model.force_n(resistance);
-    std::cout << "  load " << format("%7.3f", r.force_n) << " N: " << format("%.4f", r.volts)
-              << " V, "
-              << (std::isinf(resistance) ? std::string("open") : format("%.0f Ohm", resistance))
-              << " -> " << format("%7.3f", f) << " N";
-    if (r.force_n > 0)
-      std::cout << " (" << format("%+.1f", 100.0 * (f - r.force_n) / r.force_n) << " %)";
-    std::cout << "\n";
-  }
+  return run;
 }
 
 void run(const CalibrateForceOptions& o) {
@@ -323,24 +235,28 @@ void run(const CalibrateForceOptions& o) {
     fail(4, "--weights-n W1,W2,... is needed (or --input FILE.csv)");
   for (const double w : o.weights_n) {
     if (!(w >= 0.0 && std::isfinite(w)))
-      fail(4, "--weights-n: expected loads >= 0 N, got " + format("%g", w));
+      fail(4, "--weights-n: expected loads >= 0 N, got " + formatted("%g", w));
   }
-  const std::vector<int> channels = selected_channels(o.channel);
+  ForceCalibrationRun::Params params;
+  params.channels = selected_channels(o.channel);
+  params.weights_n = o.weights_n;
+  params.stable_s = o.seconds_per_weight;
+  params.divider.vcc_v = o.supply_v;
+  params.divider.r_m_ohm = o.divider_ohm;
+  // A recording of some of the channels: the others are not in it.
+  params.skip_missing_channels = o.channel == "all" && !o.input.empty();
   std::string device_id = o.device;
-  force::FsrDivider::Params divider_params;
-  divider_params.vcc_v = o.supply_v;
-  divider_params.r_m_ohm = o.divider_ohm;
-  std::vector<Reading> readings;
+  std::unique_ptr<ForceCalibrationRun> run;
   if (o.input.empty()) {
-    readings = record_live(o, channels, device_id, divider_params);
+    run = record_live(o, params, device_id);
   } else {
-    readings = read_input(o.input);
-  }
-  std::optional<force::FsrDivider> divider;
-  try {
-    divider.emplace(divider_params);
-  } catch (const std::exception& error) {
-    fail(4, error.what());
+    const std::vector<Reading> readings = read_input(o.input);
+    try {
+      run = std::make_unique<ForceCalibrationRun>(params);
+    } catch (const std::exception& error) {
+      fail(4, error.what());
+    }
+    for (const Reading& r : readings) run->add_recorded(r);
   }
 
   std::filesystem::path out;
@@ -362,31 +278,16 @@ void run(const CalibrateForceOptions& o) {
   }
   if (!device_id.empty()) file.device_id = file_id(device_id);
 
-  int fitted = 0;
-  for (const int channel : channels) {
-    std::vector<force::FsrCalibrationPoint> points;
-    for (const Reading& r : readings) {
-      if (r.channel == channel) points.push_back({r.force_n, divider->resistance_ohm(r.volts)});
-    }
-    if (points.empty()) {
-      if (o.channel == "all" && !o.input.empty()) continue;  // not in this recording
-      fail(1, "channel " + std::to_string(channel) + ": no readings");
-    }
-    force::FsrFit fit;
-    try {
-      fit = force::fit_fsr_calibration(points);
-    } catch (const force::FsrFitError& error) {
-      fail(1, "channel " + std::to_string(channel) + ": " + error.what());
-    }
-    print_fit(channel, fit, *divider, readings);
-    calibration.channels[static_cast<std::size_t>(channel)] =
-        force::ForceChannelCalibration{fit.params, fit.residual};
-    ++fitted;
+  if (params.skip_missing_channels && run->readings().empty()) {
+    fail(1, o.input + ": no readings of channels 0..2");
   }
-  if (fitted == 0) fail(1, o.input + ": no readings of channels 0..2");
+  const calibration::Result result = run->finish(calibration);
+  for (const std::string& line : result.lines) std::cout << line << "\n";
+  if (!result.ok) fail(1, result.error);
   try {
     force::set_force_calibration(file, calibration);
     imu::save_calibration(out, file);
+    if (!o.plot.empty()) plot::write_png(o.plot, result.plot);
   } catch (const std::exception& error) {
     fail(4, error.what());
   }
@@ -414,6 +315,7 @@ void register_calibrate_force(CLI::App& calibrate) {
   cmd->add_option("--input", o->input,
                   "Recorded readings (CSV: force_n,channel,volts) instead of a live cube")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--plot", o->plot, "PNG plot of the fits (resistance vs load, log-log)");
   cmd->add_option("--supply-v", o->supply_v, "--input: the divider supply V_cc")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

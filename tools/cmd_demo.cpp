@@ -34,8 +34,10 @@
 #include "core/sim/motion.hpp"
 #include "tools/commands.hpp"
 #include "tools/interrupt.hpp"
+#include "tools/probe/layer_run.hpp"
 #include "tools/probe/probe_process.hpp"
 #include "tools/sim_rig/sim_rig.hpp"
+#include "tools/xr_app_paths.hpp"
 
 namespace cubexr::tools {
 namespace {
@@ -69,95 +71,24 @@ struct DemoOptions {
   bool json = false;
 };
 
-// Where the demo finds what it runs; each names what is missing and how to give it.
-struct DemoPaths {
-  std::string runtime_manifest;
-  std::string probe;
-  std::string layer_data_dir;  // empty: the layer the loader finds installed
-};
-
 [[noreturn]] void fail(int code, const std::string& why) {
   std::cerr << "cubexr demo: " << why << "\n";
   throw CLI::RuntimeError(code);
 }
 
-std::string build_tree_path([[maybe_unused]] const char* which) {
-#if defined(CUBEXR_DEMO_RUNTIME_MANIFEST)
-  const std::string w = which;
-  if (w == "runtime") return CUBEXR_DEMO_RUNTIME_MANIFEST;
-  if (w == "probe") return CUBEXR_DEMO_PROBE;
-  if (w == "layer") return CUBEXR_DEMO_LAYER_DATA_DIR;
-#endif
-  return {};
-}
-
-std::string self_dir() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string() : self.parent_path().string();
-}
-
-DemoPaths resolve_paths(const DemoOptions& o) {
-  DemoPaths p;
-  p.runtime_manifest = o.runtime.empty() ? build_tree_path("runtime") : o.runtime;
-  if (p.runtime_manifest.empty() || !fs::exists(p.runtime_manifest)) {
-    fail(4, "no headless OpenXR runtime" +
-                (p.runtime_manifest.empty() ? std::string() : " at " + p.runtime_manifest) +
-                ": build the tests (the headless test runtime, tests/runtime) or pass --runtime "
-                "MANIFEST.json of a runtime that offers XR_MND_headless");
-  }
-  if (!o.probe.empty()) {
-    p.probe = o.probe;
-  } else {
-    p.probe = build_tree_path("probe");
-    if (p.probe.empty() || !fs::exists(p.probe)) p.probe = self_dir() + "/cubexr-probe";
-  }
-  if (access(p.probe.c_str(), X_OK) != 0) {
-    fail(4, "cubexr-probe not found or not executable at " + p.probe + " (pass --probe PATH)");
-  }
-  const std::string build_layer = build_tree_path("layer");
-  const bool have_build_layer = !build_layer.empty() && fs::exists(build_layer);
-  if (o.layer == "build" && !have_build_layer) {
-    fail(4, "--layer build: this build has no layer manifest" +
-                (build_layer.empty() ? std::string() : " at " + build_layer));
-  }
-  if (o.layer == "build" || (o.layer == "auto" && have_build_layer)) p.layer_data_dir = build_layer;
-  return p;
-}
-
-Json::Value pose_json(const Eigen::Isometry3d& T) {
-  Json::Value v(Json::objectValue);
-  const Eigen::Quaterniond q(T.rotation());
-  for (int i = 0; i < 3; ++i) v["p"].append(T.translation()(i));
-  for (double c : {q.w(), q.x(), q.y(), q.z()}) v["q"].append(c);
-  return v;
-}
-
-void write_json(const fs::path& path, const Json::Value& value) {
-  Json::StreamWriterBuilder writer;
-  writer["indentation"] = "  ";
-  writer["precision"] = 12;
-  std::ofstream out(path);
-  out << Json::writeString(writer, value) << "\n";
-  if (!out) fail(4, "cannot write " + path.string());
-}
-
 // The layer's configuration for the simulated cube (docs/configuration.md).
 Json::Value layer_config(const DemoOptions& o, const SimRig& rig, const fs::path& out) {
-  Json::Value c(Json::objectValue);
-  c["device"]["id"] = rig.endpoint();
-  c["camera"]["source"] = rig.camera_url();
-  c["camera"]["intrinsics"] = fs::absolute(o.intrinsics).string();
-  c["cube_model"] = fs::absolute(o.cube).string();
-  c["registration"]["reference_space"] = "STAGE";
-  c["registration"]["T_S_C"] = pose_json(rig.T_C_W().inverse());
-  c["hand"] = "right";
-  c["force"]["full_scale_n"] = o.full_scale_n;
+  probe::LayerConfigParams c;
+  c.device = rig.endpoint();
+  c.camera = rig.camera_url();
+  c.intrinsics_path = o.intrinsics;
+  c.cube_path = o.cube;
+  c.T_S_C = rig.T_C_W().inverse();
+  c.full_scale_n = o.full_scale_n;
   // The simulated cube is ideal: a calibration file of this machine's real cube does not apply.
-  c["tracker"]["load_device_calibration"] = false;
-  c["log"]["level"] = "info";
-  c["log"]["file"] = (out / "layer.log").string();
-  return c;
+  c.load_device_calibration = false;
+  c.log_file = (out / "layer.log").string();
+  return probe::layer_config(c);
 }
 
 // What the application saw at one row, next to the truth at the same instant.
@@ -363,14 +294,16 @@ Json::Value summary_json(const DemoSummary& s, const fs::path& out) {
 
 void run_demo(const DemoOptions& o) {
   keep_stdout_for_data();
-  const DemoPaths paths = resolve_paths(o);
+  XrAppPaths paths;
+  try {
+    paths = resolve_xr_app_paths(o.runtime, o.probe, o.layer);
+  } catch (const std::exception& e) {
+    fail(4, e.what());
+  }
   const fs::path out = fs::absolute(o.out_dir);
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) fail(4, "cannot create --out " + out.string() + ": " + ec.message());
-  // The loader's other search folders point here in build-layer mode, so that an installed copy
-  // of the layer (or any other implicit layer) stays out of the demo's chain.
-  fs::create_directories(out / "empty", ec);
 
   SimRigParams sp;
   sp.motion = o.motion;
@@ -387,7 +320,11 @@ void run_demo(const DemoOptions& o) {
     fail(4, std::string("cannot start the simulated cube and camera: ") + e.what());
   }
   const fs::path config_path = out / "config.json";
-  write_json(config_path, layer_config(o, *rig, out));
+  try {
+    probe::write_json_file(config_path, layer_config(o, *rig, out));
+  } catch (const std::exception& e) {
+    fail(4, e.what());
+  }
   if (!o.json) {
     std::printf("simulated cube %s at %s (motion %s, grip %s, seed %llu), camera %s\n",
                 rig->device_id_string().c_str(), rig->endpoint().c_str(), o.motion.c_str(),
@@ -400,14 +337,14 @@ void run_demo(const DemoOptions& o) {
     std::fflush(stdout);
   }
 
-  ProbeProcess::Env env{{"XR_RUNTIME_JSON", paths.runtime_manifest},
-                        {"CUBEXR_CONFIG", config_path.string()},
-                        {"CUBEXR_LAYER_ENABLE", "1"},
-                        {"CUBEXR_LAYER_DISABLE", std::nullopt}};
-  if (!paths.layer_data_dir.empty()) {
-    env.emplace_back("XDG_DATA_HOME", paths.layer_data_dir);
-    env.emplace_back("XDG_DATA_DIRS", (out / "empty").string());
-    env.emplace_back("XDG_CONFIG_DIRS", (out / "empty").string());
+  // In build-layer mode the loader's other search folders point at out/empty, so that an
+  // installed copy of the layer (or any other implicit layer) stays out of the demo's chain.
+  ProbeProcess::Env env;
+  try {
+    env = probe::layer_probe_env(paths.runtime_manifest, config_path.string(), paths.layer_data_dir,
+                                 out / "empty");
+  } catch (const std::exception& e) {
+    fail(4, e.what());
   }
   char duration[32];
   std::snprintf(duration, sizeof duration, "%g", o.seconds);

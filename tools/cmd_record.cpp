@@ -13,8 +13,8 @@
 // opened or written.
 #include <CLI/CLI.hpp>
 #include <chrono>
-#include <filesystem>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -31,8 +31,8 @@
 #include "core/tracker/tracker.hpp"
 #include "firmware/host/simulated_device.hpp"
 #include "tools/commands.hpp"
-#include "tools/sim_rig/sim_camera_server.hpp"
 #include "tools/interrupt.hpp"
+#include "tools/sim_rig/sim_camera_server.hpp"
 #include "tools/vision_inputs.hpp"
 
 namespace cubexr::tools {
@@ -77,14 +77,14 @@ struct Simulation {
 void print_progress(const tracker::SessionRecorder& recorder, bool final_line) {
   const tracker::RecorderProgress p = recorder.progress();
   const double seconds = p.imu > 1 ? static_cast<double>(p.last_ns - p.first_ns) * 1e-9 : 0.0;
-  std::fprintf(stderr,
-               "\r%7.1f s  imu %8llu  force %6llu  frames %5llu (cube in %5llu)  poses %7llu  %-13s"
-               "  dropped %llu%s",
-               seconds, static_cast<unsigned long long>(p.imu),
-               static_cast<unsigned long long>(p.force), static_cast<unsigned long long>(p.detections),
-               static_cast<unsigned long long>(p.detected), static_cast<unsigned long long>(p.poses),
-               tracker::to_string(p.state), static_cast<unsigned long long>(p.dropped),
-               final_line ? "\n" : "");
+  std::fprintf(
+      stderr,
+      "\r%7.1f s  imu %8llu  force %6llu  frames %5llu (cube in %5llu)  poses %7llu  %-13s"
+      "  dropped %llu%s",
+      seconds, static_cast<unsigned long long>(p.imu), static_cast<unsigned long long>(p.force),
+      static_cast<unsigned long long>(p.detections), static_cast<unsigned long long>(p.detected),
+      static_cast<unsigned long long>(p.poses), tracker::to_string(p.state),
+      static_cast<unsigned long long>(p.dropped), final_line ? "\n" : "");
   std::fflush(stderr);
 }
 
@@ -100,8 +100,10 @@ void run_record(const RecordOptions& o) {
   }
   const bool want_camera = simulated ? !o.no_camera : !o.camera.empty();
   std::string intrinsics_path = o.intrinsics_path;
-  if (intrinsics_path.empty() && simulated) intrinsics_path = std::string(CUBEXR_MANIFEST_DIR) + "/camera-default.yaml";
-  if (want_camera && intrinsics_path.empty()) fail(kExitBadInput, "--camera needs --intrinsics CAM.yaml");
+  if (intrinsics_path.empty() && simulated)
+    intrinsics_path = std::string(CUBEXR_MANIFEST_DIR) + "/camera-default.yaml";
+  if (want_camera && intrinsics_path.empty())
+    fail(kExitBadInput, "--camera needs --intrinsics CAM.yaml");
 
   vision::CubeModel model;
   std::optional<vision::CameraIntrinsics> intrinsics;
@@ -158,8 +160,8 @@ void run_record(const RecordOptions& o) {
     if (simulated) {
       const sim::SyntheticCameraParams cp = device_camera_params(*simulation.device, o.camera_fps);
       const std::shared_ptr<const sim::Motion> motion = device_motion(*simulation.device);
-      auto camera = std::make_unique<sim::SyntheticCamera>(sim::CubeRenderer(model, *intrinsics),
-                                                           motion, cp);
+      auto camera =
+          std::make_unique<sim::SyntheticCamera>(sim::CubeRenderer(model, *intrinsics), motion, cp);
       simulation.camera = camera.get();
       frames = std::move(camera);
     } else {
@@ -219,7 +221,9 @@ void run_record(const RecordOptions& o) {
   if (simulation.device) simulation.device->start();
   tracker.start();
   std::fprintf(stderr, "recording %s into %s (%s; Ctrl-C stops)\n",
-               simulated ? ("simulated cube, motion " + o.simulate).c_str() : o.device.empty() ? "the first free cube" : o.device.c_str(),
+               simulated          ? ("simulated cube, motion " + o.simulate).c_str()
+               : o.device.empty() ? "the first free cube"
+                                  : o.device.c_str(),
                o.out.c_str(), want_camera ? ("camera " + info.camera_source).c_str() : "no camera");
 
   const auto start = std::chrono::steady_clock::now();
@@ -233,9 +237,10 @@ void run_record(const RecordOptions& o) {
       exit_code = kExitNoDevice;
       char seconds[32];
       std::snprintf(seconds, sizeof seconds, "%g", o.connect_timeout_s);
-      problem = std::string("no IMU sample within ") + seconds + " s (device " +
-                (device_params.device.empty() ? std::string("any free cube") : device_params.device) +
-                ", link " + protocol::to_string(tracker.stats().link) + ")";
+      problem =
+          std::string("no IMU sample within ") + seconds + " s (device " +
+          (device_params.device.empty() ? std::string("any free cube") : device_params.device) +
+          ", link " + protocol::to_string(tracker.stats().link) + ")";
       break;
     }
     if (now >= next_progress) {
@@ -265,17 +270,19 @@ void run_record(const RecordOptions& o) {
   }
   if (!problem.empty()) fail(exit_code, problem);
   const tracker::TrackerStats stats = tracker.stats();
-  std::printf("recorded %s: %.1f s, %llu IMU samples, %llu force samples, %llu frames (%llu saved), "
-              "%llu poses; world %s; dropped %llu\n",
-              o.out.c_str(), written.duration_s, static_cast<unsigned long long>(written.counts.imu),
-              static_cast<unsigned long long>(written.counts.force),
-              static_cast<unsigned long long>(written.counts.detections),
-              static_cast<unsigned long long>(written.counts.frames),
-              static_cast<unsigned long long>(written.counts.poses),
-              stats.world_aligned ? "aligned" : "not aligned (the cube was never seen at rest)",
-              static_cast<unsigned long long>(written.counts.dropped_imu + written.counts.dropped_force +
-                                              written.counts.dropped_detections +
-                                              written.counts.dropped_poses + written.counts.dropped_frames));
+  std::printf(
+      "recorded %s: %.1f s, %llu IMU samples, %llu force samples, %llu frames (%llu saved), "
+      "%llu poses; world %s; dropped %llu\n",
+      o.out.c_str(), written.duration_s, static_cast<unsigned long long>(written.counts.imu),
+      static_cast<unsigned long long>(written.counts.force),
+      static_cast<unsigned long long>(written.counts.detections),
+      static_cast<unsigned long long>(written.counts.frames),
+      static_cast<unsigned long long>(written.counts.poses),
+      stats.world_aligned ? "aligned" : "not aligned (the cube was never seen at rest)",
+      static_cast<unsigned long long>(written.counts.dropped_imu + written.counts.dropped_force +
+                                      written.counts.dropped_detections +
+                                      written.counts.dropped_poses +
+                                      written.counts.dropped_frames));
 }
 
 }  // namespace
@@ -283,34 +290,31 @@ void run_record(const RecordOptions& o) {
 void register_record(CLI::App& app) {
   auto o = std::make_shared<RecordOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "record", "Track a cube (real or --simulate) and record the session (IMU, force, camera, poses)");
+      "record",
+      "Track a cube (real or --simulate) and record the session (IMU, force, camera, poses)");
   cmd->add_option("--device", o->device, "Device id or HOST:PORT (empty: the first free cube)");
   cmd->add_option("--target", o->targets, "Extra discovery target HOST:PORT (repeatable)");
   cmd->add_flag("--only-targets", o->only_targets, "Discover only at the --target addresses");
   cmd->add_option("--camera", o->camera, "Camera: /dev/videoN, N, URL, video file or image folder");
   cmd->add_option("--intrinsics", o->intrinsics_path, "Camera intrinsics (OpenCV YAML)");
   cmd->add_option("--cube", o->cube_path, "Cube model (JSON)")->capture_default_str();
-  cmd->add_option("--out", o->out, "Session directory (created; must not exist or be empty)")->required();
+  cmd->add_option("--out", o->out, "Session directory (created; must not exist or be empty)")
+      ->required();
   cmd->add_option("--seconds", o->seconds, "Stop after this much IMU time (0: at Ctrl-C)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--mode", o->mode, "Fusion mode of the live tracker")
       ->check(CLI::IsMember(fusion::fusion_mode_names()))
       ->capture_default_str();
   cmd->add_flag("--no-frames", o->no_frames, "Do not save the camera images (frames/)");
-  cmd->add_option("--connect-timeout", o->connect_timeout_s, "Give up when no sample arrived by then (s)")
+  cmd->add_option("--connect-timeout", o->connect_timeout_s,
+                  "Give up when no sample arrived by then (s)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--simulate", o->simulate,
                   "Record a simulated cube with this motion (and ground truth): rest, slow, fast, "
                   "figure8, or script:FILE.csv (poses over time; --hold does not apply to it)")
       ->check(motion_check());
-  cmd->add_option("--seed", o->seed, "Seed of the simulation")->capture_default_str();
-  cmd->add_option("--grip", o->grip, "Grip-force profile of the simulation")
-      ->check(CLI::IsMember(choices(sim::GripProfile::names())))
-      ->capture_default_str();
-  cmd->add_option("--hold", o->hold_s, "Simulation: the cube lies still this long first (s)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
+  add_simulation_options(*cmd, o->seed, o->grip, o->hold_s);
   cmd->add_flag("--no-camera", o->no_camera, "Simulation without a camera (IMU and force only)");
   cmd->add_option("--camera-fps", o->camera_fps, "Simulated camera frame rate")
       ->check(CLI::Range(1.0, 120.0))

@@ -1,12 +1,14 @@
-// The subcommands of the `cubexr` command line. Each register_* adds its subcommand, options and callback to the application; main() calls
-// them and runs CLI11_PARSE. A failing command prints its reason on stderr and throws
-// CLI::RuntimeError(code), which CLI11_PARSE turns into the process exit code.
+// The subcommands of the `cubexr` command line. Each register_* adds its subcommand, options and
+// callback to the application; main() calls them and runs CLI11_PARSE. A failing command prints its
+// reason on stderr and throws CLI::RuntimeError(code), which CLI11_PARSE turns into the process
+// exit code.
 //
 // Exit codes: 0 success; 1 nothing found (discover) or no samples received (stream);
 // 2 device not found / not answering; 3 device bound to another host; 4 bad arguments or
 // socket errors.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -33,7 +35,8 @@ void register_sim(CLI::App& app);
 
 // cubexr demo [--seconds S] [--motion NAME] [--grip NAME] [--seed N] [--hold S] [--rate HZ]
 //             [--table-period S] [--full-scale N] [--out DIR] [--intrinsics CAM.yaml]
-//             [--cube MODEL.json] [--runtime MANIFEST] [--probe PATH] [--layer auto|build|installed]
+//             [--cube MODEL.json] [--runtime MANIFEST] [--probe PATH] [--layer
+//             auto|build|installed]
 //             [--json]   (tools/cmd_demo.cpp; exit 1 when the application never saw the cube)
 void register_demo(CLI::App& app);
 
@@ -49,7 +52,8 @@ void register_stream(CLI::App& app);
 // cubexr attitude --input FILE.csv --output OUT.csv [--filter NAME] [--no-mag] [--params FILE.json]
 void register_attitude(CLI::App& app);
 
-// cubexr calibrate gyro|mag|accel [--device ID] [--input FILE.csv] [--plot FILE.png] [--out FILE.json]
+// cubexr calibrate gyro|mag|accel [--device ID] [--input FILE.csv] [--plot FILE.png] [--out
+// FILE.json]
 //                  [--method ellipsoid|merayo|minmax] [--seconds S] [--coverage F] [--field-uT F]
 //                  [--no-align] [--target HOST:PORT]... [--only-targets] [--connect-timeout S]
 void register_calibrate(CLI::App& app);
@@ -73,7 +77,8 @@ void register_markers(CLI::App& app);
 // cubexr render --intrinsics CAM.yaml --cube MODEL.json --poses POSES.csv --out DIR ...
 void register_render(CLI::App& app);
 
-// cubexr calibrate force --device ID --weights-n 0,2,5,10 [--channel N|all] [--seconds-per-weight S]
+// cubexr calibrate force --device ID --weights-n 0,2,5,10 [--channel N|all] [--seconds-per-weight
+// S]
 //                  [--out FILE.json] [--no-prompt] [--target HOST:PORT]... [--only-targets]
 //                  [--connect-timeout S]
 // cubexr calibrate force --input FILE.csv (force_n,channel,volts) (--device ID | --out FILE.json)
@@ -104,6 +109,19 @@ void register_replay(CLI::App& app);
 //               (tools/cmd_register_camera.cpp; exit 1 when the pairs do not determine T_S_C)
 void register_register_camera(CLI::App& app);
 
+// cubexr puzzletime (--simulate [--autoplay | --motion M] | --device ID [--camera URL|DEV
+//                   --intrinsics CAM.yaml]) [--input core|openxr] [--levels FILE] [--level N]
+//                   [--exit-when-done] [--log FILE.csv] [--seconds S] [--no-window]
+//                   [--screenshot FILE.png]
+// cubexr puzzletime script --level N [--levels FILE] --out FILE.csv [--lead-in S]
+//               (tools/cmd_puzzletime.cpp; exit 1 when --exit-when-done and the level was not
+//               completed, 2 when the cube's input failed)
+void register_puzzletime(CLI::App& app);
+
+// cubexr studio: the motion-tracking studio window (marker / IMU / fused / grip modes, live plots,
+// recording, guided calibrations) over a live or simulated cube (tools/cmd_studio.cpp).
+void register_studio(CLI::App& app);
+
 // Sends the default logger's output to stderr when it writes to stdout, so that stdout carries
 // only the command's data (tables, JSON lines). Keeps the logger's level.
 void keep_stdout_for_data();
@@ -132,5 +150,8 @@ std::vector<std::string> choices(const std::vector<std::string_view>& names);
 
 // The check of a --motion option: a named motion or script:FILE.csv (sim::motion_name_error).
 CLI::Validator motion_check();
+
+// --seed, --grip and --hold of a command that simulates a cube (record, studio).
+void add_simulation_options(CLI::App& cmd, uint64_t& seed, std::string& grip, double& hold_s);
 
 }  // namespace cubexr::tools

@@ -12,8 +12,8 @@
 
 #include "core/protocol/device_client.hpp"
 #include "core/protocol/endpoint.hpp"
+#include "core/sim/grip_profile.hpp"
 #include "core/sim/motion.hpp"
-
 #include "tools/commands.hpp"
 
 namespace cubexr::tools {
@@ -112,6 +112,16 @@ std::vector<std::string> choices(const std::vector<std::string_view>& names) {
 
 CLI::Validator motion_check() {
   return CLI::Validator([](std::string& name) { return sim::motion_name_error(name); }, "MOTION");
+}
+
+void add_simulation_options(CLI::App& cmd, uint64_t& seed, std::string& grip, double& hold_s) {
+  cmd.add_option("--seed", seed, "Seed of the simulation")->capture_default_str();
+  cmd.add_option("--grip", grip, "Grip-force profile of the simulation")
+      ->check(CLI::IsMember(choices(sim::GripProfile::names())))
+      ->capture_default_str();
+  cmd.add_option("--hold", hold_s, "Simulation: the cube lies still this long first (s)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
 }
 
 }  // namespace cubexr::tools

@@ -1,9 +1,8 @@
 // cubexr: the command line of the instrumented cube.
+#include <malloc.h>
 #include <spdlog/cfg/env.h>
 #include <spdlog/sinks/ansicolor_sink.h>
 #include <spdlog/spdlog.h>
-
-#include <malloc.h>
 
 #include <CLI/CLI.hpp>
 
@@ -37,6 +36,8 @@ int main(int argc, char** argv) {
   cubexr::tools::register_record(app);
   cubexr::tools::register_replay(app);
   cubexr::tools::register_register_camera(app);
+  cubexr::tools::register_puzzletime(app);
+  cubexr::tools::register_studio(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -32,11 +32,21 @@ std::string format(const char* pattern, double value) {
 using plot::draw_text;
 using plot::write_png;
 
+// Renders with `render`, naming `png_path` in its errors as the PNG writers always did.
+template <typename Render>
+cv::Mat with_path(const std::string& png_path, Render render) {
+  try {
+    return render();
+  } catch (const std::runtime_error& error) {
+    throw std::runtime_error(png_path + ": " + error.what());
+  }
+}
+
 }  // namespace
 
-void plot_mag_calibration(const std::string& png_path, const std::vector<Eigen::Vector3d>& raw_uT,
-                          const MagCalibration& calibration, const MagPlotParams& params) {
-  if (raw_uT.empty()) throw std::runtime_error(png_path + ": no magnetometer samples to plot");
+cv::Mat render_mag_calibration(const std::vector<Eigen::Vector3d>& raw_uT,
+                               const MagCalibration& calibration, const MagPlotParams& params) {
+  if (raw_uT.empty()) throw std::runtime_error("no magnetometer samples to plot");
   const int panel = std::max(params.panel_px, 200);
   const int header = 60;
   cv::Mat image(panel + header, 3 * panel, CV_8UC3, kWhite);
@@ -49,8 +59,8 @@ void plot_mag_calibration(const std::string& png_path, const std::vector<Eigen::
     range = std::max({range, raw.cwiseAbs().maxCoeff(), calibrated.back().cwiseAbs().maxCoeff()});
   }
   range *= 1.1;
-  const std::size_t stride =
-      std::max<std::size_t>(1, raw_uT.size() / static_cast<std::size_t>(std::max(params.max_points, 1)));
+  const std::size_t stride = std::max<std::size_t>(
+      1, raw_uT.size() / static_cast<std::size_t>(std::max(params.max_points, 1)));
 
   const int planes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
   const char* names = "xyz";
@@ -74,7 +84,8 @@ void plot_mag_calibration(const std::string& png_path, const std::vector<Eigen::
     }
     const int a = planes[p][0];
     const int b = planes[p][1];
-    draw_text(image, std::string(1, names[a]) + " [uT]", to_px(range, 0) + cv::Point(-60, -8), 0.45);
+    draw_text(image, std::string(1, names[a]) + " [uT]", to_px(range, 0) + cv::Point(-60, -8),
+              0.45);
     draw_text(image, std::string(1, names[b]) + " [uT]", to_px(0, range) + cv::Point(6, 14), 0.45);
     draw_text(image, std::string("plane ") + names[a] + "-" + names[b],
               cv::Point(p * panel + 10, header + 18), 0.5);
@@ -101,11 +112,18 @@ void plot_mag_calibration(const std::string& png_path, const std::vector<Eigen::
                 format("%.2f", calibration.residual_uT) + " uT, coverage " +
                 format("%.0f", 100.0 * calibration.coverage) + " %)",
             cv::Point(340, 49));
-  write_png(png_path, image);
+  return image;
 }
 
-void plot_allan_deviation(const std::string& png_path, const std::vector<AllanDeviation>& axes,
-                          const AllanPlotParams& params) {
+void plot_mag_calibration(const std::string& png_path, const std::vector<Eigen::Vector3d>& raw_uT,
+                          const MagCalibration& calibration, const MagPlotParams& params) {
+  write_png(png_path, with_path(png_path, [&] {
+              return render_mag_calibration(raw_uT, calibration, params);
+            }));
+}
+
+cv::Mat render_allan_deviation(const std::vector<AllanDeviation>& axes,
+                               const AllanPlotParams& params) {
   double tau_lo = INFINITY, tau_hi = 0.0, dev_lo = INFINITY, dev_hi = 0.0;
   for (const AllanDeviation& a : axes) {
     for (std::size_t i = 0; i < a.tau_s.size(); ++i) {
@@ -117,10 +135,12 @@ void plot_allan_deviation(const std::string& png_path, const std::vector<AllanDe
       dev_hi = std::max(dev_hi, d);
     }
   }
-  if (!(tau_hi > 0.0)) throw std::runtime_error(png_path + ": no Allan deviation to plot");
+  if (!(tau_hi > 0.0)) throw std::runtime_error("no Allan deviation to plot");
   // Whole decades around the data.
-  const double x0 = std::floor(std::log10(tau_lo)), x1 = std::max(std::ceil(std::log10(tau_hi)), x0 + 1);
-  const double y0 = std::floor(std::log10(dev_lo)), y1 = std::max(std::ceil(std::log10(dev_hi)), y0 + 1);
+  const double x0 = std::floor(std::log10(tau_lo)),
+               x1 = std::max(std::ceil(std::log10(tau_hi)), x0 + 1);
+  const double y0 = std::floor(std::log10(dev_lo)),
+               y1 = std::max(std::ceil(std::log10(dev_hi)), y0 + 1);
   const int w = std::max(params.width_px, 400), h = std::max(params.height_px, 300);
   const int left = 80, right = 20, top = 100, bottom = 50;
   cv::Mat image(h, w, CV_8UC3, kWhite);
@@ -167,7 +187,8 @@ void plot_allan_deviation(const std::string& png_path, const std::vector<AllanDe
         cv::line(image, to_px(t0, arw / std::sqrt(t0)), to_px(t1, arw / std::sqrt(t1)), colour, 1,
                  cv::LINE_AA);
       }
-      if (x0 <= 0.0 && x1 >= 0.0) cv::drawMarker(image, to_px(1.0, arw), colour, cv::MARKER_SQUARE, 10, 2);
+      if (x0 <= 0.0 && x1 >= 0.0)
+        cv::drawMarker(image, to_px(1.0, arw), colour, cv::MARKER_SQUARE, 10, 2);
     }
     // Bias instability: the minimum, marked; B = min / 0.664.
     const double bi = a.bias_instability * params.display_scale;
@@ -181,7 +202,12 @@ void plot_allan_deviation(const std::string& png_path, const std::vector<AllanDe
                   params.unit + " at tau " + format("%.3g", a.bias_instability_tau_s) + " s",
               cv::Point(left, 40 + 14 * static_cast<int>(k)), 0.4, colour);
   }
-  write_png(png_path, image);
+  return image;
+}
+
+void plot_allan_deviation(const std::string& png_path, const std::vector<AllanDeviation>& axes,
+                          const AllanPlotParams& params) {
+  write_png(png_path, with_path(png_path, [&] { return render_allan_deviation(axes, params); }));
 }
 
 }  // namespace cubexr::imu

@@ -1,4 +1,5 @@
-// PNG plots of the calibrations (OpenCV imgproc + imgcodecs), for `cubexr calibrate`:
+// Plots of the calibrations (OpenCV imgproc + imgcodecs), as images (the studio's calibration
+// panel) and PNG files (`cubexr calibrate`):
 //  - the magnetometer's raw and calibrated points on the x-y, x-z and y-z planes, with axes, the
 //    calibrated field circle and a legend (as seed Fig. 2.8);
 //  - the gyroscope's Allan deviation on log-log axes with the angle random walk (the slope -1/2
@@ -7,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -16,12 +18,17 @@
 namespace cubexr::imu {
 
 struct MagPlotParams {
-  int panel_px = 420;       // each of the three square panels
-  int max_points = 4000;    // drawn per series (evenly thinned beyond)
+  int panel_px = 420;     // each of the three square panels
+  int max_points = 4000;  // drawn per series (evenly thinned beyond)
   std::string title = "magnetometer calibration";
 };
 
-// Throws std::runtime_error if the file cannot be written (or raw_uT is empty).
+// The image (BGR, CV_8UC3: 3 panels side by side under a legend). Throws std::runtime_error if
+// raw_uT is empty.
+cv::Mat render_mag_calibration(const std::vector<Eigen::Vector3d>& raw_uT,
+                               const MagCalibration& calibration, const MagPlotParams& params = {});
+// render + write. Throws std::runtime_error naming the path if the file cannot be written (or
+// raw_uT is empty).
 void plot_mag_calibration(const std::string& png_path, const std::vector<Eigen::Vector3d>& raw_uT,
                           const MagCalibration& calibration, const MagPlotParams& params = {});
 
@@ -33,8 +40,12 @@ struct AllanPlotParams {
   std::string title = "gyroscope Allan deviation";
 };
 
-// One curve per entry (axes x, y, z in that order; up to 3). Throws std::runtime_error if the file
-// cannot be written or there is nothing to plot.
+// One curve per entry (axes x, y, z in that order; up to 3), as a BGR CV_8UC3 image. Throws
+// std::runtime_error if there is nothing to plot (no positive deviation).
+cv::Mat render_allan_deviation(const std::vector<AllanDeviation>& axes,
+                               const AllanPlotParams& params = {});
+// render + write. Throws std::runtime_error naming the path if the file cannot be written or
+// there is nothing to plot.
 void plot_allan_deviation(const std::string& png_path, const std::vector<AllanDeviation>& axes,
                           const AllanPlotParams& params = {});
 

@@ -26,6 +26,7 @@ bool DetectorCameraInput::next(const PosePredictor& predictor, CameraObservation
   out.t_arrival_ns = protocol::host_now_ns();
   out.frame_index = frame_.index;
   set_measurement(detection, out);
+  if (params_.observer != nullptr) params_.observer->on_detection(frame_, detection);
   return true;
 }
 
@@ -39,9 +40,13 @@ void set_measurement(const vision::CubeDetection& detection, CameraObservation& 
   out.fell_back_to_full_frame = detection.fell_back_to_full_frame;
 }
 
-void DetectorCameraInput::interrupt() { interrupted_.store(true, std::memory_order_release); }
+void DetectorCameraInput::interrupt() {
+  interrupted_.store(true, std::memory_order_release);
+}
 
-std::string DetectorCameraInput::describe() const { return source_->describe(); }
+std::string DetectorCameraInput::describe() const {
+  return source_->describe();
+}
 
 void InjectedCameraInput::push(const CameraObservation& observation) {
   {

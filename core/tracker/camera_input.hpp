@@ -32,7 +32,7 @@ struct CameraObservation {
   // false: the fusion uses its configured camera noise.
   bool has_covariance = false;
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
-  bool tracking_mode = false;           // the detector searched the predicted regions only...
+  bool tracking_mode = false;            // the detector searched the predicted regions only...
   bool fell_back_to_full_frame = false;  // ... or tried them and searched the whole frame
 };
 
@@ -46,6 +46,14 @@ class PosePredictor {
  public:
   virtual ~PosePredictor() = default;
   virtual std::optional<Eigen::Isometry3d> predict_T_C_B(int64_t t_ns) const = 0;
+};
+
+// Sees every frame a DetectorCameraInput measured, with its detection (the studio draws them).
+// Called on the camera thread: it must return quickly and must not call back into the input.
+class DetectionObserver {
+ public:
+  virtual ~DetectionObserver() = default;
+  virtual void on_detection(const vision::Frame& frame, const vision::CubeDetection& detection) = 0;
 };
 
 class CameraInput {
@@ -67,6 +75,8 @@ class DetectorCameraInput final : public CameraInput {
     vision::CubeDetectorParams detector;
     // Pass the tracker's prediction to the detector (tracking mode: predicted regions first).
     bool use_prediction = true;
+    // Not owned; must outlive the input. nullptr: nobody watches.
+    DetectionObserver* observer = nullptr;
   };
 
   // Throws as CubeDetector (a family without a detector) and std::invalid_argument for a null

@@ -1,9 +1,8 @@
 #include "core/tracker/session_recorder.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <chrono>
 #include <cinttypes>
+#include <opencv2/imgcodecs.hpp>
 #include <system_error>
 
 namespace cubexr::tracker {
@@ -16,17 +15,7 @@ class SessionRecorder::FrameRecorder final : public vision::FrameSource {
       : recorder_(recorder), source_(std::move(source)) {}
   bool read(vision::Frame& frame) override {
     if (!source_->read(frame)) return false;
-    std::lock_guard<std::mutex> lock(recorder_.frame_mutex_);
-    if (recorder_.frame_queue_.size() >= recorder_.params_.frame_queue) {
-      recorder_.drop_frames_.fetch_add(1, std::memory_order_relaxed);
-      return true;
-    }
-    vision::Frame copy;
-    copy.image = frame.image.clone();
-    copy.t_host_ns = frame.t_host_ns;
-    copy.index = frame.index;
-    recorder_.frame_queue_.push_back(std::move(copy));
-    recorder_.frame_cv_.notify_one();
+    recorder_.add_frame(frame);
     return true;
   }
   std::string describe() const override { return source_->describe(); }
@@ -48,7 +37,8 @@ SessionRecorder::SessionRecorder(std::filesystem::path dir, SessionInfo info, co
       link_q_(params.link_queue) {
   std::error_code ec;
   if (std::filesystem::exists(dir_, ec) && !std::filesystem::is_empty(dir_, ec)) {
-    throw SessionFormatError(dir_.string() + ": exists and is not empty (a session needs a new directory)");
+    throw SessionFormatError(dir_.string() +
+                             ": exists and is not empty (a session needs a new directory)");
   }
   std::filesystem::create_directories(dir_, ec);
   if (ec) throw SessionFormatError(dir_.string() + ": cannot create: " + ec.message());
@@ -66,8 +56,8 @@ SessionRecorder::~SessionRecorder() {
   } catch (const std::exception&) {
     // finish() already closed what it could; a destructor must not throw.
   }
-  for (File* f : {&imu_file_, &force_file_, &detection_file_, &pose_file_, &link_file_, &truth_file_,
-                  &times_file_}) {
+  for (File* f : {&imu_file_, &force_file_, &detection_file_, &pose_file_, &link_file_,
+                  &truth_file_, &times_file_}) {
     if (f->file) std::fclose(f->file);
     f->file = nullptr;
   }
@@ -99,16 +89,40 @@ void SessionRecorder::set_truth(TruthFunction truth) {
 
 std::unique_ptr<vision::FrameSource> SessionRecorder::record_frames(
     std::unique_ptr<vision::FrameSource> source) {
+  enable_frames();
+  return std::make_unique<FrameRecorder>(*this, std::move(source));
+}
+
+void SessionRecorder::add_frame(const vision::Frame& frame) {
+  std::lock_guard<std::mutex> lock(frame_mutex_);
+  if (!frames_enabled_ || frame_stop_) return;
+  if (frame_queue_.size() >= params_.frame_queue) {
+    drop_frames_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  vision::Frame copy;
+  copy.image = frame.image.clone();
+  copy.t_host_ns = frame.t_host_ns;
+  copy.index = frame.index;
+  frame_queue_.push_back(std::move(copy));
+  frame_cv_.notify_one();
+}
+
+void SessionRecorder::enable_frames() {
+  if (frames_enabled_) return;
   std::error_code ec;
   std::filesystem::create_directories(dir_ / kSessionFrames, ec);
-  if (ec) throw SessionFormatError((dir_ / kSessionFrames).string() + ": cannot create: " + ec.message());
+  if (ec)
+    throw SessionFormatError((dir_ / kSessionFrames).string() + ": cannot create: " + ec.message());
   times_file_.path = (dir_ / kSessionFrames / "times.csv").string();
   times_file_.file = std::fopen(times_file_.path.c_str(), "w");
   if (!times_file_.file) throw SessionFormatError(times_file_.path + ": cannot create");
   times_file_.buffer = "name,t_s\n";
-  frames_enabled_ = true;
+  {
+    std::lock_guard<std::mutex> lock(frame_mutex_);
+    frames_enabled_ = true;
+  }
   frame_thread_ = std::thread([this] { frame_loop(); });
-  return std::make_unique<FrameRecorder>(*this, std::move(source));
 }
 
 // ---- TrackerTap (fusion thread) ----
@@ -128,7 +142,8 @@ void SessionRecorder::on_imu(const protocol::ImuSample& raw) {
 }
 
 void SessionRecorder::on_force(const protocol::ForceSample& sample) {
-  if (!force_q_.try_push(ForceRecord{sample, imu_seen_})) drop_force_.fetch_add(1, std::memory_order_relaxed);
+  if (!force_q_.try_push(ForceRecord{sample, imu_seen_}))
+    drop_force_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void SessionRecorder::on_observation(const CameraObservation& observation) {
@@ -138,7 +153,8 @@ void SessionRecorder::on_observation(const CameraObservation& observation) {
 }
 
 void SessionRecorder::on_link(int64_t t_ns, protocol::LinkState link) {
-  if (!link_q_.try_push(LinkRecord{t_ns, link, imu_seen_})) drop_link_.fetch_add(1, std::memory_order_relaxed);
+  if (!link_q_.try_push(LinkRecord{t_ns, link, imu_seen_}))
+    drop_link_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void SessionRecorder::on_snapshot(const PoseSnapshot& snapshot) {
@@ -151,8 +167,8 @@ void SessionRecorder::on_snapshot(const PoseSnapshot& snapshot) {
 namespace {
 // Every queued record formatted into the file's buffer; true if there was any.
 template <typename Record, typename Append>
-bool drain_into(protocol::SpscQueue<Record>& queue, std::string& buffer, std::atomic<uint64_t>& count,
-                Append append) {
+bool drain_into(protocol::SpscQueue<Record>& queue, std::string& buffer,
+                std::atomic<uint64_t>& count, Append append) {
   Record record;
   bool any = false;
   while (queue.try_pop(record)) {
@@ -188,7 +204,8 @@ bool SessionRecorder::drain() {
         any;
   any = drain_into(link_q_, link_file_.buffer, n_link_, append_link_row) || any;
   any = drain_into(pose_q_, pose_file_.buffer, n_poses_, append_pose_row) || any;
-  for (File* f : {&imu_file_, &force_file_, &detection_file_, &pose_file_, &link_file_, &truth_file_}) {
+  for (File* f :
+       {&imu_file_, &force_file_, &detection_file_, &pose_file_, &link_file_, &truth_file_}) {
     if (f->buffer.size() >= (1u << 15)) flush(*f);
   }
   return any;
@@ -207,7 +224,8 @@ void SessionRecorder::writer_loop() {
   std::lock_guard<std::mutex> lock(truth_mutex_);
   while (drain()) {
   }
-  for (File* f : {&imu_file_, &force_file_, &detection_file_, &pose_file_, &link_file_, &truth_file_}) {
+  for (File* f :
+       {&imu_file_, &force_file_, &detection_file_, &pose_file_, &link_file_, &truth_file_}) {
     flush(*f);
   }
 }
@@ -218,7 +236,8 @@ void SessionRecorder::save_frame(const vision::Frame& frame) {
   const std::filesystem::path path = dir_ / kSessionFrames / name;
   bool ok = false;
   try {
-    ok = cv::imwrite(path.string(), frame.image, {cv::IMWRITE_PNG_COMPRESSION, params_.png_compression});
+    ok = cv::imwrite(path.string(), frame.image,
+                     {cv::IMWRITE_PNG_COMPRESSION, params_.png_compression});
   } catch (const cv::Exception&) {
     ok = false;
   }
@@ -229,7 +248,8 @@ void SessionRecorder::save_frame(const vision::Frame& frame) {
   times_file_.buffer.append(name);
   times_file_.buffer.push_back(',');
   char t[40];
-  const int n = std::snprintf(t, sizeof t, "%lld.%09lld\n", static_cast<long long>(frame.t_host_ns / 1'000'000'000),
+  const int n = std::snprintf(t, sizeof t, "%lld.%09lld\n",
+                              static_cast<long long>(frame.t_host_ns / 1'000'000'000),
                               static_cast<long long>(frame.t_host_ns % 1'000'000'000));
   times_file_.buffer.append(t, static_cast<size_t>(n));
   flush(times_file_);
@@ -264,8 +284,8 @@ const SessionInfo& SessionRecorder::finish() {
     frame_thread_.join();
   }
   std::string error = write_error_;
-  for (File* f : {&imu_file_, &force_file_, &detection_file_, &pose_file_, &link_file_, &truth_file_,
-                  &times_file_}) {
+  for (File* f : {&imu_file_, &force_file_, &detection_file_, &pose_file_, &link_file_,
+                  &truth_file_, &times_file_}) {
     if (f->file && std::fclose(f->file) != 0 && error.empty()) error = f->path + ": write failed";
     f->file = nullptr;
   }
@@ -290,7 +310,8 @@ const SessionInfo& SessionRecorder::finish() {
   c.dropped_detections = drop_detections_.load() + drop_link_.load();
   c.dropped_poses = drop_poses_.load();
   c.dropped_frames = drop_frames_.load();
-  info_.duration_s = c.imu > 1 ? static_cast<double>(last_ns_.load() - first_ns_.load()) * 1e-9 : 0.0;
+  info_.duration_s =
+      c.imu > 1 ? static_cast<double>(last_ns_.load() - first_ns_.load()) * 1e-9 : 0.0;
   write_session_info(dir_, info_);
   if (!error.empty()) throw SessionFormatError(error);
   return info_;

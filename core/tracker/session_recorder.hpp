@@ -69,8 +69,16 @@ class SessionRecorder final : public TrackerTap {
 
   // Simulated sessions: truth.csv gets truth(host_ns) for every IMU sample. Before any event.
   void set_truth(TruthFunction truth);
-  // Wraps the tracker's frame source so that every frame read is also saved to frames/.
+  // Wraps the tracker's frame source so that every frame read is also saved to frames/
+  // (enable_frames, then add_frame for each).
   std::unique_ptr<vision::FrameSource> record_frames(std::unique_ptr<vision::FrameSource> source);
+  // Saves frames from now on (frames/ and its times.csv, a writer thread). Once; before
+  // add_frame. Throws SessionFormatError when frames/ cannot be created. A recorder attached to
+  // a running tracker (the studio) gets its frames this way instead of through record_frames.
+  void enable_frames();
+  // Any thread, after enable_frames(): queues a copy of `frame` for frames/ (dropped and counted
+  // when the queue is full); ignored before enable_frames() or after finish().
+  void add_frame(const vision::Frame& frame);
 
   // After the tracker has stopped: writes everything queued and session.json. Idempotent.
   // Throws SessionFormatError on a write error (the files written so far stay).

@@ -21,3 +21,8 @@ cubexr_add_test(cubexr_calibrate_force_live_test SERIAL THREADS
   SOURCES calibrate_force_live_test.cpp
   LIBS cubexr_tools cubexr_fw_host
   LABELS integration)
+# tools/calibration's ForceCalibrationRun (the engine of `cubexr calibrate force` and the studio).
+cubexr_add_test(cubexr_force_calibration_run_test
+  SOURCES force_calibration_run_test.cpp
+  LIBS cubexr_calibration_runs cubexr_sim
+  LABELS unit)

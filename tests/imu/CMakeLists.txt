@@ -48,3 +48,8 @@ cubexr_add_test(cubexr_sensor_delay_test
   SOURCES sensor_delay_test.cpp
   LIBS cubexr_imu cubexr_fw_core
   LABELS unit)
+# tools/calibration's ImuCalibrationRun (the engine of `cubexr calibrate` and the studio).
+cubexr_add_test(cubexr_imu_calibration_run_test
+  SOURCES imu_calibration_run_test.cpp
+  LIBS cubexr_calibration_runs cubexr_sim
+  LABELS unit)

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <memory>
+#include <thread>
 
 #include "core/protocol/device_client.hpp"
 #include "core/protocol/device_id.hpp"
@@ -45,5 +46,17 @@ inline protocol::DeviceClientParams client_params(uint64_t device_id) {
 }
 
 using namespace std::chrono_literals;
+
+// The simulated board mirrors the firmware's session state after each loop pass, and the pass
+// sends its answer before it ends: a client can hold the answer (Bound, the first sample) a
+// moment before state() says so. Waits up to `timeout` for it; true when it is `state`.
+inline bool wait_for_state(const fwhost::SimulatedDevice& device, wire::SessionState state,
+                           std::chrono::milliseconds timeout = 200ms) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (device.state() != state && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(1ms);
+  }
+  return device.state() == state;
+}
 
 }  // namespace cubexr::integration

@@ -50,8 +50,8 @@ TEST(Loopback, TwoSimulatedCubesAreDiscoveredWithin1sAndBound) {
   DeviceClient cb(client_params(b->params().device_id));
   ASSERT_EQ(ca.connect(2000ms), ConnectResult::kConnected);
   ASSERT_EQ(cb.connect(2000ms), ConnectResult::kConnected);
-  EXPECT_EQ(a->state(), wire::SessionState::kBound);
-  EXPECT_EQ(b->state(), wire::SessionState::kBound);
+  EXPECT_TRUE(wait_for_state(*a, wire::SessionState::kBound));
+  EXPECT_TRUE(wait_for_state(*b, wire::SessionState::kBound));
 
   // A bound cube still answers discovery, and says it is bound.
   const auto again = protocol::discover(dp);
@@ -67,8 +67,8 @@ TEST(Loopback, StreamsAt1kHzFor10sWithZeroLoss) {
   DeviceClient client(client_params(sim->params().device_id));
   ASSERT_EQ(client.connect(2000ms), ConnectResult::kConnected);
   client.start(StreamMode::kNormal);
-  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.state == LinkState::kStreaming; },
-                              2000ms));
+  ASSERT_TRUE(
+      client.wait_for([](const auto& s) { return s.state == LinkState::kStreaming; }, 2000ms));
 
   // Consume as the tracker would, and check the samples as they come.
   uint64_t imu = 0, force = 0, mag = 0;
@@ -174,7 +174,9 @@ TEST(Loopback, RestartedCubeIsReboundWithin1s) {
   const auto restarted = std::chrono::steady_clock::now();
   const uint64_t before = client.stats().imu_samples;
   ASSERT_TRUE(client.wait_for(
-      [&](const auto& s) { return s.state == LinkState::kStreaming && s.imu_samples > before + 10; },
+      [&](const auto& s) {
+        return s.state == LinkState::kStreaming && s.imu_samples > before + 10;
+      },
       1000ms))
       << "not streaming again within 1 s; state " << protocol::to_string(client.stats().state);
   const auto took = std::chrono::steady_clock::now() - restarted;
@@ -182,7 +184,7 @@ TEST(Loopback, RestartedCubeIsReboundWithin1s) {
   const auto st = client.stats();
   EXPECT_EQ(st.reboots_seen, 1u);
   EXPECT_GE(st.rebinds, 1u);
-  EXPECT_EQ(sim->state(), wire::SessionState::kStreamingNormal);
+  EXPECT_TRUE(wait_for_state(*sim, wire::SessionState::kStreamingNormal));
 }
 
 TEST(Loopback, ASecondHostIsRejectedAndCannotHaltOrUnbind) {
@@ -191,8 +193,8 @@ TEST(Loopback, ASecondHostIsRejectedAndCannotHaltOrUnbind) {
   DeviceClient owner(client_params(p.device_id));
   ASSERT_EQ(owner.connect(2000ms), ConnectResult::kConnected);
   owner.start(StreamMode::kNormal);
-  ASSERT_TRUE(owner.wait_for([](const auto& s) { return s.state == LinkState::kStreaming; },
-                             2000ms));
+  ASSERT_TRUE(
+      owner.wait_for([](const auto& s) { return s.state == LinkState::kStreaming; }, 2000ms));
 
   DeviceClient intruder(client_params(p.device_id));
   EXPECT_EQ(intruder.connect(1500ms), ConnectResult::kRejected);
@@ -219,8 +221,8 @@ TEST(Loopback, ASecondHostIsRejectedAndCannotHaltOrUnbind) {
   owner.halt();
   EXPECT_TRUE(owner.wait_for([](const auto& s) { return s.state == LinkState::kHalted; }, 1000ms));
   owner.terminate();
-  EXPECT_TRUE(owner.wait_for([](const auto& s) { return s.state == LinkState::kTerminated; },
-                             1000ms));
+  EXPECT_TRUE(
+      owner.wait_for([](const auto& s) { return s.state == LinkState::kTerminated; }, 1000ms));
   std::this_thread::sleep_for(50ms);
   EXPECT_EQ(sim->state(), wire::SessionState::kUnbound);
 }
@@ -298,10 +300,10 @@ TEST(Loopback, AHaltedCubeStaysBoundAndResumes) {
   EXPECT_EQ(st.state, LinkState::kHalted);
   EXPECT_LE(st.imu_samples, at_halt + 8) << "samples kept coming after the halt";
   EXPECT_TRUE(st.has_status);
-  EXPECT_EQ(sim->state(), wire::SessionState::kHalted);
+  EXPECT_TRUE(wait_for_state(*sim, wire::SessionState::kHalted));
   client.start(StreamMode::kNormal);
-  ASSERT_TRUE(client.wait_for(
-      [&](const auto& s) { return s.imu_samples > at_halt + 200; }, 1000ms));
+  ASSERT_TRUE(
+      client.wait_for([&](const auto& s) { return s.imu_samples > at_halt + 200; }, 1000ms));
   EXPECT_EQ(client.stats().times_lost, 0u);
 }
 

@@ -11,3 +11,10 @@ cubexr_add_test(cubexr_puzzletime_test
   LABELS unit)
 target_compile_definitions(cubexr_puzzletime_test PRIVATE
   CUBEXR_LEVELS_FILE="${CUBEXR_ROOT}/manifest/puzzletime/levels.json")
+# The PuzzleTime screen (tools/puzzletime/app/level_view): frames per phase and target.
+cubexr_add_test(cubexr_puzzletime_view_test
+  SOURCES level_view_test.cpp
+  LIBS cubexr_puzzletime_app
+  LABELS unit)
+target_compile_definitions(cubexr_puzzletime_view_test PRIVATE
+  CUBEXR_LEVELS_FILE="${CUBEXR_ROOT}/manifest/puzzletime/levels.json")

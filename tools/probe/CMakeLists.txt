@@ -2,7 +2,8 @@
 # application sees (pose, flags, velocity, squeeze, select, profile) as JSON lines.
 #   cubexr_probe          options, the JSON line writer and the OpenXR session driver (tests use it)
 #   cubexr-probe          the executable
-#   cubexr_probe_process  the probe as a child process, its lines parsed (cubexr demo, the tests)
+#   cubexr_probe_process  the probe as a child process, its lines parsed, and the layer's
+#                         configuration and environment for its run (cubexr demo, puzzletime, tests)
 include(GNUInstallDirs)
 
 add_library(cubexr_probe STATIC
@@ -22,9 +23,9 @@ add_executable(cubexr-probe main.cpp)
 target_link_libraries(cubexr-probe PRIVATE cubexr_probe)
 cubexr_warnings(cubexr-probe)
 
-add_library(cubexr_probe_process STATIC probe_process.cpp)
+add_library(cubexr_probe_process STATIC probe_process.cpp layer_run.cpp)
 target_include_directories(cubexr_probe_process PUBLIC ${CUBEXR_ROOT})
-target_link_libraries(cubexr_probe_process PUBLIC JsonCpp::JsonCpp)
+target_link_libraries(cubexr_probe_process PUBLIC JsonCpp::JsonCpp Eigen3::Eigen)
 cubexr_warnings(cubexr_probe_process)
 
 install(TARGETS cubexr-probe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -2,3 +2,4 @@
 # matching, scoring, attempt logs: Eigen and jsoncpp only, no window, no OpenXR), tested in
 # tests/puzzletime; a front end draws it and feeds it the cube.
 add_subdirectory(logic)
+add_subdirectory(app)

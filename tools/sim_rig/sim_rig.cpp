@@ -69,11 +69,13 @@ double SimRig::rate_rad_s(int64_t t_ns) const {
 }
 
 double SimRig::grip_force_n(int64_t t_ns) const {
-  const double t_s = sim_time_s(t_ns);
   double sum = 0.0;
-  for (int c = 0; c < sim::SimulatedCube::kForceChannels; ++c)
-    sum += device_->cube().grip_force_n(c, t_s);
+  for (int c = 0; c < sim::SimulatedCube::kForceChannels; ++c) sum += channel_force_n(t_ns, c);
   return sum;
+}
+
+double SimRig::channel_force_n(int64_t t_ns, int channel) const {
+  return device_->cube().grip_force_n(channel, sim_time_s(t_ns));
 }
 
 }  // namespace cubexr::tools

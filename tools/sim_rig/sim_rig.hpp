@@ -58,6 +58,8 @@ class SimRig {
   double speed_m_s(int64_t t_ns) const;
   double rate_rad_s(int64_t t_ns) const;
   double grip_force_n(int64_t t_ns) const;
+  // One sensor's share of it (channel 0..2).
+  double channel_force_n(int64_t t_ns, int channel) const;
 
  private:
   double sim_time_s(int64_t t_ns) const;
