@@ -4,10 +4,11 @@
 #   bash installer/quickstart.sh test        install what is missing, build, run the whole test suite
 #   bash installer/quickstart.sh studio      ... open `cubexr studio` on a simulated cube
 #   bash installer/quickstart.sh puzzletime  ... play PuzzleTime with a simulated cube playing itself
-# Without a display the two windows open on a virtual one (Xvfb) for 20 s and leave a screenshot
-# (studio.png, puzzletime.png). Arguments after the mode go to the command. With CI=true warnings
+# Without a display the two windows open on a virtual one (Xvfb) for 20 / 30 s and leave a screenshot
+# (studio.png, puzzletime.png) in the directory it was started from. Arguments after the mode go to the command. With CI=true warnings
 # are errors.
 set -euo pipefail
+caller_dir=$PWD  # the screenshots of a run without a display go where it was started
 cd "$(dirname "$0")/.."
 
 mode=${1:-}
@@ -32,13 +33,15 @@ fi
 if [[ "$mode" == "studio" || "$mode" == "puzzletime" ]]; then
   if [[ "$mode" == "studio" ]]; then
     args=(studio --simulate slow)
+    seconds=20
   else
-    args=(puzzletime --simulate --autoplay)
+    args=(puzzletime --simulate --autoplay --log "$caller_dir/puzzletime-attempts.csv")
+    seconds=30  # level 1 played through
   fi
   if [[ -z "${DISPLAY:-}${WAYLAND_DISPLAY:-}" ]]; then
-    echo "no display: $mode runs 20 s on a virtual one (Xvfb), then writes $mode.png" >&2
+    echo "no display: $mode runs $seconds s on a virtual one (Xvfb), then writes $caller_dir/$mode.png" >&2
     exec xvfb-run -a -s "-screen 0 1600x900x24" build/release/tools/cubexr "${args[@]}" \
-      --seconds 20 --screenshot "$mode.png" "$@"
+      --seconds "$seconds" --screenshot "$caller_dir/$mode.png" "$@"
   fi
   exec build/release/tools/cubexr "${args[@]}" "$@"
 fi
