@@ -266,14 +266,6 @@ class CubeSetup {
   std::unique_ptr<puzzletime::CubeInputSource> input_;
 };
 
-bool display_set() {
-  for (const char* name : {"DISPLAY", "WAYLAND_DISPLAY"}) {
-    const char* v = std::getenv(name);
-    if (v != nullptr && *v != '\0') return true;
-  }
-  return false;
-}
-
 void check_options(const PuzzleOptions& o, const std::vector<Level>& levels) {
   if (o.simulate && !o.device.empty()) fail(kExitBadInput, "give --simulate or --device, not both");
   if (!o.simulate && (o.autoplay || !o.motion.empty())) {
@@ -292,7 +284,7 @@ void check_options(const PuzzleOptions& o, const std::vector<Level>& levels) {
     fail(kExitBadInput, "--level " + std::to_string(o.level) + ": " + o.levels + " has levels 1.." +
                             std::to_string(levels.size()));
   }
-  if (!o.no_window && !display_set()) {
+  if (!o.no_window && !display_available()) {
     fail(kExitBadInput,
          "no display (DISPLAY is not set): run it on a desktop, or use --no-window "
          "(play and log only, --screenshot FILE.png for a picture)");

@@ -71,14 +71,6 @@ struct StudioOptions {
   throw CLI::RuntimeError(code);
 }
 
-bool display_available() {
-  for (const char* name : {"DISPLAY", "WAYLAND_DISPLAY"}) {
-    const char* v = std::getenv(name);
-    if (v != nullptr && *v != '\0') return true;
-  }
-  return false;
-}
-
 void on_mouse(int event, int x, int y, int /*flags*/, void* user) {
   if (event != cv::EVENT_LBUTTONDOWN) return;
   auto* app = static_cast<studio::StudioApp*>(user);

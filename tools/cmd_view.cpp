@@ -18,8 +18,8 @@
 #include "core/vision/detection_overlay.hpp"
 #include "core/vision/frame_source.hpp"
 #include "tools/commands.hpp"
-#include "tools/vision_inputs.hpp"
 #include "tools/interrupt.hpp"
+#include "tools/vision_inputs.hpp"
 
 #ifndef CUBEXR_MANIFEST_DIR
 #define CUBEXR_MANIFEST_DIR "manifest"
@@ -53,12 +53,7 @@ void run_view(const ViewOptions& o) {
   const vision::CameraIntrinsics& intrinsics = inputs.intrinsics;
   const vision::CubeModel& cube = inputs.cube;
   const bool window = !o.no_window;
-  const auto set = [](const char* name) {
-    const char* v = std::getenv(name);
-    return v != nullptr && *v != '\0';
-  };
-  // Without a display highgui aborts the process (Qt): say so instead.
-  if (window && !set("DISPLAY") && !set("WAYLAND_DISPLAY")) {
+  if (window && !display_available()) {
     fail(kExitBadInput, "no display (DISPLAY is not set): use --no-window with --snapshot FILE");
   }
   std::unique_ptr<vision::FrameSource> source;
@@ -90,8 +85,9 @@ void run_view(const ViewOptions& o) {
       if (key == 'q' || key == 27) break;
     }
   }
-  if (n == 0) fail(kExitNoFrames, source->describe() + ": no frames" +
-                                      (source->error().empty() ? "" : " (" + source->error() + ")"));
+  if (n == 0)
+    fail(kExitNoFrames, source->describe() + ": no frames" +
+                            (source->error().empty() ? "" : " (" + source->error() + ")"));
   std::printf("%s: %ld frames, %ld with the cube's pose\n", source->describe().c_str(), n,
               with_pose);
   if (!o.snapshot.empty() && !cv::imwrite(o.snapshot, shown)) {
@@ -105,8 +101,7 @@ void register_view(CLI::App& app) {
   auto o = std::make_shared<ViewOptions>();
   CLI::App* cmd = app.add_subcommand(
       "view", "Show a camera with the detected markers and the cube's pose drawn over it");
-  cmd->add_option("--camera", o->camera,
-                  "V4L2 device, video file, image folder or http/rtsp URL")
+  cmd->add_option("--camera", o->camera, "V4L2 device, video file, image folder or http/rtsp URL")
       ->capture_default_str();
   cmd->add_option("--intrinsics", o->intrinsics_path, "Camera intrinsics (OpenCV YAML)")
       ->capture_default_str();

@@ -151,6 +151,10 @@ std::vector<std::string> choices(const std::vector<std::string_view>& names);
 // The check of a --motion option: a named motion or script:FILE.csv (sim::motion_name_error).
 CLI::Validator motion_check();
 
+// Whether a window can open: DISPLAY or WAYLAND_DISPLAY is set (without one highgui's Qt backend
+// aborts the process, so the windowed commands check first and say so).
+bool display_available();
+
 // --seed, --grip and --hold of a command that simulates a cube (record, studio).
 void add_simulation_options(CLI::App& cmd, uint64_t& seed, std::string& grip, double& hold_s);
 

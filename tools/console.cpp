@@ -114,6 +114,14 @@ CLI::Validator motion_check() {
   return CLI::Validator([](std::string& name) { return sim::motion_name_error(name); }, "MOTION");
 }
 
+bool display_available() {
+  for (const char* name : {"DISPLAY", "WAYLAND_DISPLAY"}) {
+    const char* v = std::getenv(name);
+    if (v != nullptr && *v != '\0') return true;
+  }
+  return false;
+}
+
 void add_simulation_options(CLI::App& cmd, uint64_t& seed, std::string& grip, double& hold_s) {
   cmd.add_option("--seed", seed, "Seed of the simulation")->capture_default_str();
   cmd.add_option("--grip", grip, "Grip-force profile of the simulation")
