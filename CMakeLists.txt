@@ -14,6 +14,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(CubexrWarnings)
+include(CubexrCompilerCache)
+include(CubexrPrecompiledHeaders)
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -29,6 +31,12 @@ add_subdirectory(firmware)
 add_subdirectory(core)
 add_subdirectory(tools)
 add_subdirectory(driver)
+
+# The command line's subcommands all parse CLI11, OpenCV and Eigen (cmake/CubexrPrecompiledHeaders.cmake;
+# the tests share one too). The core libraries are left out: their time goes into instantiating and
+# optimising Eigen's templates, which a precompiled header does not save (cube_pose.cpp: 13.0 s ->
+# 12.6 s of CPU with one, strapdown_test.cpp: 5.5 s -> 3.1 s).
+cubexr_precompile(cubexr_tools EIGEN OPENCV CLI11 JSON)
 
 if(CUBEXR_BUILD_TESTS)
   enable_testing()

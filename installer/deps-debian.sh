@@ -7,6 +7,7 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config git
+  ccache                              # compiler cache: a rebuild or a fresh clone compiles only what changed
   clang libclang-rt-14-dev            # libFuzzer and sanitizers for the fuzz target
   gcc-xtensa-lx106 picolibc-xtensa-lx106-elf   # the ESP8266 firmware cross-build
   # libraries (the project's chosen dependencies)

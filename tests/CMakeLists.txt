@@ -4,6 +4,7 @@
 # have no thread to race and are covered by the release and ASan+UBSan runs. A test added with
 # add_test() labels itself "threads" and adds what it runs to this target.
 add_custom_target(cubexr_threads_tests)
+cubexr_precompile_tests()
 
 # cubexr_add_test(<name> SOURCES ... LIBS ...): one GoogleTest executable, discovered by ctest.
 function(cubexr_add_test name)
@@ -14,6 +15,7 @@ function(cubexr_add_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   cubexr_warnings(${name})
+  cubexr_reuse_test_pch(${name})
   if(T_SERIAL)
     set(serial TRUE)
   else()
@@ -35,6 +37,7 @@ function(cubexr_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
+add_subdirectory(support)
 add_subdirectory(codec)
 add_subdirectory(firmware)
 add_subdirectory(sim)

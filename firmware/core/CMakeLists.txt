@@ -19,11 +19,14 @@ set_target_properties(cubexr_fw_core PROPERTIES CXX_STANDARD 17)
 target_compile_options(cubexr_fw_core PRIVATE ${CUBEXR_FW_FLAGS})
 cubexr_warnings(cubexr_fw_core)
 
-# Cross-compile the same sources with Debian's gcc-xtensa-lx106 + picolibc and print the size.
+# Cross-compile the same sources with Debian's gcc-xtensa-lx106 + picolibc and print the size
+# (through ccache when the host compiles through it). The sanitizer builds leave it out: they test
+# host code only.
+option(CUBEXR_FIRMWARE_CROSS "Cross-compile the firmware core for the ESP8266 (firmware-xtensa)" ON)
 find_program(XTENSA_CXX xtensa-lx106-elf-g++)
 find_program(XTENSA_SIZE xtensa-lx106-elf-size)
 set(CUBEXR_PICOLIBC_SPECS /usr/lib/xtensa-lx106-elf/picolibc.specs)
-if(XTENSA_CXX AND XTENSA_SIZE)
+if(CUBEXR_FIRMWARE_CROSS AND XTENSA_CXX AND XTENSA_SIZE)
   set(xtensa_dir ${CMAKE_BINARY_DIR}/firmware-xtensa)
   set(xtensa_objects)
   foreach(src IN LISTS CUBEXR_FW_CORE_SOURCES)
@@ -32,7 +35,7 @@ if(XTENSA_CXX AND XTENSA_SIZE)
     add_custom_command(
       OUTPUT ${obj}
       COMMAND ${CMAKE_COMMAND} -E make_directory ${xtensa_dir}
-      COMMAND ${XTENSA_CXX} -std=c++17 -Os -ffreestanding ${CUBEXR_FW_FLAGS}
+      COMMAND ${CMAKE_CXX_COMPILER_LAUNCHER} ${XTENSA_CXX} -std=c++17 -Os -ffreestanding ${CUBEXR_FW_FLAGS}
               -ffunction-sections -fdata-sections -mlongcalls -mtext-section-literals
               -Wall -Wextra -Wpedantic -Werror
               --specs=${CUBEXR_PICOLIBC_SPECS} -I${CUBEXR_ROOT} -MMD -MF ${obj}.d -c ${src} -o ${obj}
@@ -54,6 +57,6 @@ if(XTENSA_CXX AND XTENSA_SIZE)
     DEPENDS ${xtensa_lib}
     COMMENT "Firmware core object size (text = flash code, data + bss = RAM):"
     VERBATIM)
-else()
+elseif(CUBEXR_FIRMWARE_CROSS)
   message(STATUS "xtensa-lx106-elf-g++ not found: the firmware-xtensa target is not available")
 endif()

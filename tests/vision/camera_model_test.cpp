@@ -36,7 +36,7 @@ class CameraModelTest : public ::testing::Test {
 };
 
 TEST_F(CameraModelTest, DefaultManifestIsTheConventionsCamera) {
-  const CameraIntrinsics c = load_intrinsics(std::string(CUBEXR_MANIFEST_DIR) + "/camera-default.yaml");
+  const CameraIntrinsics c = load_intrinsics((std::filesystem::path(CUBEXR_MANIFEST_DIR) / "camera-default.yaml").string());
   EXPECT_EQ(c.width, 1280);
   EXPECT_EQ(c.height, 720);
   EXPECT_DOUBLE_EQ(c.fx(), 900);

@@ -3,6 +3,8 @@
 #include "core/vision/cube_model.hpp"
 
 #include <gtest/gtest.h>
+
+#include <filesystem>
 #include <json/reader.h>
 
 #include <sstream>
@@ -30,7 +32,7 @@ std::string error_of(const Json::Value& v) {
 }
 
 TEST(CubeModel, DefaultFileIsTheConventionsModel) {
-  const CubeModel m = load_cube_model(std::string(CUBEXR_MANIFEST_DIR) + "/cube-default.json");
+  const CubeModel m = load_cube_model((std::filesystem::path(CUBEXR_MANIFEST_DIR) / "cube-default.json").string());
   EXPECT_EQ(m.name, "cubexr-default");
   EXPECT_DOUBLE_EQ(m.edge_m, 0.060);
   EXPECT_EQ(m.family.spec(), "aruco:DICT_4X4_50");
