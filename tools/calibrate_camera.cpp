@@ -48,6 +48,16 @@ void progress(const vision::CameraCalibrator& calibrator, int target_views) {
   std::fflush(stderr);
 }
 
+// OpenCV throws on a frame it cannot take (a huge image, another format): the error names it.
+vision::BoardDetection detect_board(vision::CameraCalibrator& calibrator,
+                                    const vision::Frame& frame, const std::string& frame_name) {
+  try {
+    return calibrator.detect(frame.image);
+  } catch (const std::exception& e) {
+    fail(4, frame_name + ": cannot search the image for the board (" + e.what() + ")");
+  }
+}
+
 // Live: keep the frames that add coverage until enough views or the timeout.
 void collect_live(const CalibrateCameraOptions& o, vision::CameraCalibrator& calibrator) {
   vision::CameraOptions camera;
@@ -69,7 +79,8 @@ void collect_live(const CalibrateCameraOptions& o, vision::CameraCalibrator& cal
       if (!source->error().empty()) std::cerr << "\n" << source->error() << "\n";
       break;
     }
-    const vision::BoardDetection detection = calibrator.detect(frame.image);
+    const vision::BoardDetection detection =
+        detect_board(calibrator, frame, source->describe() + " #" + std::to_string(frame.index));
     if (detection.found && calibrator.adds_coverage(detection)) {
       calibrator.add_view(detection);
       progress(calibrator, o.views);
@@ -88,7 +99,8 @@ void collect_images(const CalibrateCameraOptions& o, vision::CameraCalibrator& c
   vision::Frame frame;
   int with_board = 0;
   while (source->read(frame)) {
-    const vision::BoardDetection detection = calibrator.detect(frame.image);
+    const vision::BoardDetection detection =
+        detect_board(calibrator, frame, (std::filesystem::path(o.images) / frame.name).string());
     if (detection.found) {
       try {
         calibrator.add_view(detection);

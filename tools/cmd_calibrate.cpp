@@ -10,7 +10,8 @@
 // reads the samples, draws the progress bar, prints the figures and saves.
 //
 // Exit codes (tools/commands.hpp): 0 saved; 1 not enough data to calibrate; 2 device not found or
-// not answering; 3 bound to another host; 4 bad arguments, unreadable input or calibration file.
+// not answering; 3 bound to another host; 4 bad arguments, unreadable input or calibration file,
+// or a plot that could not be written (the calibration is then saved already).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -160,10 +161,46 @@ std::filesystem::path default_plot_path(const std::filesystem::path& out,
   return plot.string() + "-" + sensor + ".png";
 }
 
+std::filesystem::path calibration_path(const CalibrateOptions& options,
+                                       const std::string& device_id) {
+  std::filesystem::path out;
+  try {
+    out = options.out.empty() ? imu::calibration_file_path(file_id(device_id))
+                              : std::filesystem::path(options.out);
+    imu::check_calibration_path(out);
+  } catch (const std::exception& error) {
+    fail(4, error.what());
+  }
+  return out;
+}
+
+// The file's other sensors' sections are kept; no file yet: an empty calibration.
+imu::ImuCalibration existing_calibration(const std::filesystem::path& out) {
+  if (!std::filesystem::exists(out)) return {};
+  try {
+    return imu::load_calibration(out);
+  } catch (const imu::CalibrationFileError& error) {
+    fail(4, std::string(error.what()) + " (fix or remove it)");
+  }
+}
+
+// A new user has no devices/ folder yet (nor, with --plot, the plot's folder).
+void write_plot(const std::filesystem::path& plot, const cv::Mat& image) {
+  try {
+    if (plot.has_parent_path()) std::filesystem::create_directories(plot.parent_path());
+    plot::write_png(plot.string(), image);
+  } catch (const std::exception& error) {
+    fail(4, std::string("the calibration is saved, but not the plot: ") + error.what());
+  }
+  std::printf("  plot: %s\n", plot.c_str());
+}
+
 void run_calibrate(const CalibrateOptions& options) {
   if (options.device.empty() && options.out.empty()) {
     fail(4, "--device ID (or --out FILE.json) is needed to name the calibration file");
   }
+  // Checked before recording: a live run should not end in an unusable --out.
+  if (!options.out.empty()) calibration_path(options, options.device);
   std::string device_id = options.device;
   ImuCalibrationRun run(run_params(options));
   if (options.input.empty())
@@ -172,32 +209,16 @@ void run_calibrate(const CalibrateOptions& options) {
     read_input(options.input, run);
   if (run.sample_count() == 0) fail(1, "no samples received");
 
-  std::filesystem::path out;
-  try {
-    out = options.out.empty() ? imu::calibration_file_path(file_id(device_id))
-                              : std::filesystem::path(options.out);
-  } catch (const std::exception& error) {
-    fail(4, error.what());
-  }
-  imu::ImuCalibration cal;
-  if (std::filesystem::exists(out)) {
-    try {
-      cal = imu::load_calibration(out);  // keep the other sensors' sections
-    } catch (const imu::CalibrationFileError& error) {
-      fail(4, std::string(error.what()) + " (fix or remove it)");
-    }
-  }
+  const std::filesystem::path out = calibration_path(options, device_id);
+  imu::ImuCalibration cal = existing_calibration(out);
   if (!device_id.empty()) cal.device_id = file_id(device_id);
   const std::filesystem::path plot = options.plot.empty() ? default_plot_path(out, options.sensor)
                                                           : std::filesystem::path(options.plot);
+  calibration::Result result;
   try {
-    const calibration::Result result = run.finish(cal);
+    result = run.finish(cal);
     if (!result.ok) fail(1, result.error);
     for (const std::string& line : result.lines) std::printf("%s\n", line.c_str());
-    if (!result.plot.empty()) {
-      plot::write_png(plot.string(), result.plot);
-      std::printf("  plot: %s\n", plot.c_str());
-    }
     imu::save_calibration(out, cal);
   } catch (const CLI::RuntimeError&) {
     throw;
@@ -205,6 +226,7 @@ void run_calibrate(const CalibrateOptions& options) {
     fail(4, error.what());
   }
   std::printf("saved %s\n", out.c_str());
+  if (!result.plot.empty()) write_plot(plot, result.plot);
 }
 
 }  // namespace

@@ -1,8 +1,14 @@
 // cubexr detect --intrinsics CAM.yaml --cube MODEL.json --output POSES.csv IMAGE...
 // The cube's pose T_C_B in each image: markers of the cube model's family, the joint cube pose.
 // One row per image: image,ok,n_markers,ids,px,py,pz,qw,qx,qy,qz,reproj_px (metres; ids
-// separated by ';'; ok 0 with empty pose fields when no pose was found).
+// separated by ';'; ok 0 with empty pose fields when no pose was found). A folder stands for its
+// images (*.png, *.jpg, *.jpeg, *.bmp) in name order. An image that cannot be used (unreadable,
+// not the intrinsics' resolution, refused by OpenCV) is named on stderr, gets an ok-0 row, and
+// makes the exit code 1.
 #include <CLI/CLI.hpp>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -14,13 +20,16 @@
 #include "core/vision/camera_model.hpp"
 #include "core/vision/cube_detector.hpp"
 #include "core/vision/cube_model.hpp"
+#include "core/vision/image_folder_source.hpp"
 #include "tools/commands.hpp"
 #include "tools/vision_inputs.hpp"
 
 namespace cubexr::tools {
 namespace {
 
-constexpr int kExitSomeUnreadable = 1;
+// Some images could not be used (unreadable, the wrong size, refused by OpenCV): their rows say
+// ok 0, the others are written.
+constexpr int kExitSomeImagesFailed = 1;
 constexpr int kExitBadInput = 4;
 
 struct DetectOptions {
@@ -37,6 +46,74 @@ struct DetectOptions {
   throw CLI::RuntimeError(code);
 }
 
+// The images named on the command line, a folder standing for its images in name order.
+std::vector<std::string> expand_image_arguments(const std::vector<std::string>& arguments) {
+  std::vector<std::string> images;
+  for (const std::string& argument : arguments) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(argument, ec)) {
+      images.push_back(argument);
+      continue;
+    }
+    std::vector<std::filesystem::path> files;
+    try {
+      files = vision::image_files_in(argument);
+    } catch (const std::exception& e) {
+      fail(kExitBadInput, e.what());
+    }
+    if (files.empty())
+      fail(kExitBadInput, argument + ": a folder without images (*.png, *.jpg, *.jpeg, *.bmp)");
+    for (const std::filesystem::path& file : files) images.push_back(file.string());
+  }
+  return images;
+}
+
+// The image as the detector takes it, or empty with `error` naming the file and why not.
+cv::Mat load_detectable_image(const std::string& path, const DetectOptions& o,
+                              const vision::CameraIntrinsics& intrinsics, std::string& error) {
+  cv::Mat image = vision::read_image_file(path, cv::IMREAD_GRAYSCALE, error);
+  if (image.empty()) return image;
+  // Intrinsics of another resolution give a wrong pose, not a failed one: refuse it.
+  if (image.cols != intrinsics.width || image.rows != intrinsics.height) {
+    error = path + ": " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+            " but the intrinsics (" + o.intrinsics_path + ") are for " +
+            std::to_string(intrinsics.width) + "x" + std::to_string(intrinsics.height) +
+            "; give the intrinsics of the camera that took it";
+    return {};
+  }
+  return image;
+}
+
+void write_detection_row(std::ostream& out, const std::string& path, const vision::CubeDetection& d,
+                         const vision::CubeModel& cube) {
+  std::string ids;
+  int on_cube = 0;
+  for (const vision::MarkerObservation& m : d.markers) {
+    if (cube.face_for_marker(m.id) == nullptr) continue;
+    ids += (ids.empty() ? "" : ";") + std::to_string(m.id);
+    ++on_cube;
+  }
+  out << path << "," << (d.pose.ok ? 1 : 0) << "," << on_cube << "," << ids;
+  if (d.pose.ok) {
+    Eigen::Quaterniond q = d.pose.q_C_B.normalized();
+    if (q.w() < 0) q.coeffs() = -q.coeffs();  // one sign for the same rotation
+    const Eigen::Vector3d& p = d.pose.p_C_B;
+    out << "," << p.x() << "," << p.y() << "," << p.z() << "," << q.w() << "," << q.x() << ","
+        << q.y() << "," << q.z() << "," << d.pose.reprojection_rms_px << "\n";
+  } else {
+    out << ",,,,,,,,\n";
+  }
+}
+
+// A full disk may show only when the last buffer is flushed, at close.
+void close_output(std::ofstream& out, const std::string& path) {
+  out.close();
+  if (!out) {
+    fail(kExitBadInput, "cannot write --output " + path + " (" + std::strerror(errno) +
+                            "): the poses are not saved");
+  }
+}
+
 void run_detect(const DetectOptions& o) {
   const VisionInputs inputs =
       load_vision_inputs("detect", o.intrinsics_path, o.cube_path, kExitBadInput);
@@ -45,52 +122,36 @@ void run_detect(const DetectOptions& o) {
   vision::CubeDetectorParams params;
   params.markers.gamma = o.gamma;
   params.markers.refine_edges = !o.no_refine;
-  std::unique_ptr<vision::CubeDetector> detector;
-  try {
-    detector = std::make_unique<vision::CubeDetector>(cube, intrinsics, params);
-  } catch (const std::exception& e) {
-    fail(kExitBadInput, o.cube_path + ": " + e.what());
-  }
+  const std::unique_ptr<vision::CubeDetector> detector =
+      make_cube_detector("detect", inputs, o.cube_path, params, kExitBadInput);
+  const std::vector<std::string> images = expand_image_arguments(o.images);
 
   std::ofstream out(o.output);
   if (!out) fail(kExitBadInput, "cannot write --output " + o.output);
   out << "image,ok,n_markers,ids,px,py,pz,qw,qx,qy,qz,reproj_px\n";
   out << std::setprecision(9);
-  int unreadable = 0;
-  for (const std::string& path : o.images) {
-    const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-    if (image.empty()) {
-      std::cerr << "cubexr detect: " << path << ": cannot read the image\n";
-      ++unreadable;
-      out << path << ",0,0,,,,,,,,,\n";
-      continue;
+  int failed = 0;
+  for (const std::string& path : images) {
+    std::string error;
+    const cv::Mat image = load_detectable_image(path, o, intrinsics, error);
+    if (!image.empty()) {
+      try {
+        write_detection_row(out, path, detector->detect(image), cube);
+        continue;
+      } catch (const std::exception& e) {
+        error = path + ": the detection failed (" + e.what() + ")";
+      }
     }
-    if (image.cols != intrinsics.width || image.rows != intrinsics.height) {
-      std::cerr << "cubexr detect: " << path << ": " << image.cols << "x" << image.rows
-                << " but the intrinsics are for " << intrinsics.width << "x" << intrinsics.height
-                << "\n";
-    }
-    const vision::CubeDetection& d = detector->detect(image);
-    std::string ids;
-    int on_cube = 0;
-    for (const vision::MarkerObservation& m : d.markers) {
-      if (cube.face_for_marker(m.id) == nullptr) continue;
-      ids += (ids.empty() ? "" : ";") + std::to_string(m.id);
-      ++on_cube;
-    }
-    out << path << "," << (d.pose.ok ? 1 : 0) << "," << on_cube << "," << ids;
-    if (d.pose.ok) {
-      Eigen::Quaterniond q = d.pose.q_C_B.normalized();
-      if (q.w() < 0) q.coeffs() = -q.coeffs();  // one sign for the same rotation
-      const Eigen::Vector3d& p = d.pose.p_C_B;
-      out << "," << p.x() << "," << p.y() << "," << p.z() << "," << q.w() << "," << q.x() << ","
-          << q.y() << "," << q.z() << "," << d.pose.reprojection_rms_px << "\n";
-    } else {
-      out << ",,,,,,,,\n";
-    }
+    std::cerr << "cubexr detect: " << error << "\n";
+    ++failed;
+    out << path << ",0,0,,,,,,,,,\n";
   }
-  if (!out) fail(kExitBadInput, "writing --output " + o.output + " failed");
-  if (unreadable > 0) throw CLI::RuntimeError(kExitSomeUnreadable);
+  close_output(out, o.output);
+  if (failed > 0) {
+    std::cerr << "cubexr detect: " << failed << " of " << images.size()
+              << " images not used (their rows say ok 0)\n";
+    throw CLI::RuntimeError(kExitSomeImagesFailed);
+  }
 }
 
 }  // namespace
@@ -111,7 +172,10 @@ void register_detect(CLI::App& app) {
       ->check(CLI::Range(0.2, 5.0))
       ->capture_default_str();
   cmd->add_flag("--no-refine", o->no_refine, "Skip the edge-line corner refinement");
-  cmd->add_option("images", o->images, "Images (any format OpenCV reads)")->required();
+  cmd->add_option("images", o->images,
+                  "Images (any format OpenCV reads) or folders of images (*.png, *.jpg, *.jpeg, "
+                  "*.bmp, in name order)")
+      ->required();
   cmd->callback([o] { run_detect(*o); });
 }
 

@@ -4,17 +4,22 @@
 // available from arrival_s on). Writes the fused pose of M, one row per IMU row, each estimated
 // causally (core/fusion/offline_fusion.hpp); rows before the fusion is valid carry `nan`.
 //
-// Exit codes: 0 success; 1 the IMU file has no samples; 4 bad arguments, an unreadable or
-// malformed input, or an unwritable output.
+// Exit codes: 0 success; 1 the IMU file has no samples, or no camera pose falls within its time
+// span (the output is written); 4 bad arguments, an unreadable or malformed input, or an
+// unwritable output.
 #include <json/value.h>
 #include <json/writer.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/fusion/camera_csv.hpp"
@@ -27,6 +32,7 @@ namespace cubexr::tools {
 namespace {
 
 constexpr int kExitNoSamples = 1;
+constexpr int kExitNoOverlap = 1;
 constexpr int kExitBadInput = 4;
 
 struct FuseOptions {
@@ -64,6 +70,44 @@ Json::Value stats_json(const fusion::OfflineFusionResult& result, const std::str
   root["reinitialisations"] = static_cast<Json::UInt64>(s.reinitialisations);
   root["clock_jumps"] = static_cast<Json::UInt64>(s.clock_jumps);
   return root;
+}
+
+// The first and last finite t_s, or nullopt when there is none.
+template <typename Row>
+std::optional<std::pair<double, double>> finite_time_span(const std::vector<Row>& rows) {
+  std::optional<std::pair<double, double>> span;
+  for (const Row& row : rows) {
+    if (!std::isfinite(row.t_s)) continue;
+    if (!span) span = std::make_pair(row.t_s, row.t_s);
+    span->first = std::min(span->first, row.t_s);
+    span->second = std::max(span->second, row.t_s);
+  }
+  return span;
+}
+
+// Camera poses all before or after the IMU recording (another clock, another session) leave the
+// fusion without a position: every output row NaN. That is a mistake to report, not a result;
+// the output is written all the same. An empty camera file is a run without camera, and fine.
+void require_overlap(const FuseOptions& o, const std::vector<imu::ImuCsvRow>& imu_rows,
+                     const std::vector<fusion::CameraCsvRow>& camera_rows) {
+  if (camera_rows.empty()) return;
+  const auto imu_span = finite_time_span(imu_rows);
+  const auto camera_span = finite_time_span(camera_rows);
+  const bool overlap = imu_span && camera_span && camera_span->first <= imu_span->second &&
+                       camera_span->second >= imu_span->first;
+  if (overlap) return;
+  std::ostringstream message;
+  message << "warning: no camera pose of " << o.camera_path << " falls within the IMU recording "
+          << o.imu_path;
+  if (imu_span) message << " (t_s " << imu_span->first << " to " << imu_span->second << " s)";
+  if (camera_span) {
+    message << "; the camera's t_s run from " << camera_span->first << " to " << camera_span->second
+            << " s";
+  } else {
+    message << "; the camera has no finite t_s";
+  }
+  message << ": the output has no camera position (are both on the same clock?)";
+  fail(kExitNoOverlap, message.str());
 }
 
 void run_fuse(const FuseOptions& o) {
@@ -109,6 +153,7 @@ void run_fuse(const FuseOptions& o) {
     builder["indentation"] = "";
     std::cout << Json::writeString(builder, stats_json(result, o.mode)) << "\n";
   }
+  require_overlap(o, imu_rows, camera_rows);
 }
 
 }  // namespace

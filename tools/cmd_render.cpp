@@ -133,7 +133,14 @@ void run_render(const RenderOptions& o) {
   std::filesystem::create_directories(o.out_dir, ec);
   if (ec) fail("--out " + o.out_dir + ": cannot create the directory (" + ec.message() + ")");
 
-  const sim::CubeRenderer renderer(model, intrinsics);
+  std::unique_ptr<sim::CubeRenderer> made;
+  try {
+    made = std::make_unique<sim::CubeRenderer>(model, intrinsics);
+  } catch (const std::exception& e) {
+    fail("cannot render with --cube " + o.cube_path + " and --intrinsics " + o.intrinsics_path +
+         ": " + e.what());
+  }
+  const sim::CubeRenderer& renderer = *made;
   sim::RenderParams params;
   params.supersample = o.supersample;
   params.read_noise = o.noise_grey / 255.0;
@@ -142,9 +149,16 @@ void run_render(const RenderOptions& o) {
   for (size_t i = 0; i < rows.size(); ++i) {
     params.seed = o.seed + i;  // independent noise per image, reproducible
     const std::string path = (std::filesystem::path(o.out_dir) / rows[i].image).string();
+    cv::Mat image;
+    try {
+      image = renderer.render(rows[i].T_C_B, params);
+    } catch (const std::exception& e) {  // cv::Exception or memory, e.g. for huge intrinsics
+      fail("cannot render " + path + " (" + std::to_string(intrinsics.width) + "x" +
+           std::to_string(intrinsics.height) + " from " + o.intrinsics_path + "): " + e.what());
+    }
     bool ok = false;
     try {
-      ok = cv::imwrite(path, renderer.render(rows[i].T_C_B, params));
+      ok = cv::imwrite(path, image);
     } catch (const cv::Exception& e) {
       fail("cannot write " + path + ": " + e.msg);
     }

@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <iostream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -52,6 +53,23 @@ int run_sim(const SimOptions& o) {
     std::fprintf(stderr,
                  "cubexr sim: --id '%s' is not a device id (12 hex digits, e.g. 02cbe0000001)\n",
                  o.id.c_str());
+    return 2;
+  }
+  // Cube i gets id + i and port + i: neither may run past its last value (48-bit MAC, 16-bit
+  // port) and wrap round onto another cube's id or a low port.
+  constexpr uint64_t kLastDeviceId = 0xffffffffffffull;
+  const auto extra = static_cast<uint64_t>(o.count - 1);
+  if (*id > kLastDeviceId - extra) {
+    std::cerr << "cubexr sim: --id " << o.id << " with --count " << o.count
+              << ": cube i gets id + i, which runs past the last device id ffffffffffff; give "
+                 "an id at most "
+              << protocol::format_device_id(kLastDeviceId - extra) << "\n";
+    return 2;
+  }
+  if (o.port != 0 && o.port + o.count - 1 > 65535) {
+    std::cerr << "cubexr sim: --port " << o.port << " with --count " << o.count
+              << ": cube i listens on port + i, which runs past 65535; give a port at most "
+              << 65535 - (o.count - 1) << "\n";
     return 2;
   }
   std::string error;

@@ -47,6 +47,22 @@ struct ViewOptions {
   throw CLI::RuntimeError(code);
 }
 
+// "folder:shots (3 images) shot_002.png", "v4l2:/dev/video0 ... #41": which frame failed.
+std::string frame_name(const vision::FrameSource& source, const vision::Frame& frame) {
+  return source.describe() + " " +
+         (frame.name.empty() ? "#" + std::to_string(frame.index) : frame.name);
+}
+
+void write_snapshot(const std::string& path, const cv::Mat& image) {
+  bool written = false;
+  try {
+    written = cv::imwrite(path, image);
+  } catch (const cv::Exception& e) {
+    fail(kExitBadInput, "cannot write --snapshot " + path + " (" + e.err + ")");
+  }
+  if (!written) fail(kExitBadInput, "cannot write --snapshot " + path);
+}
+
 void run_view(const ViewOptions& o) {
   const VisionInputs inputs =
       load_vision_inputs("view", o.intrinsics_path, o.cube_path, kExitBadInput);
@@ -64,7 +80,8 @@ void run_view(const ViewOptions& o) {
   }
   vision::CubeDetectorParams params;
   params.markers.gamma = o.gamma;
-  vision::CubeDetector detector(cube, intrinsics, params);
+  const std::unique_ptr<vision::CubeDetector> detector =
+      make_cube_detector("view", inputs, o.cube_path, params, kExitBadInput);
 
   install_interrupt_handler();
   vision::Frame frame;
@@ -74,11 +91,16 @@ void run_view(const ViewOptions& o) {
   while (!interrupted() && (o.frames <= 0 || n < o.frames)) {
     if (!source->read(frame)) break;
     ++n;
-    const vision::CubeDetection& d = detector.detect(frame.image, previous);
-    previous = d.pose.ok ? std::optional<Eigen::Isometry3d>(d.pose.T_C_B()) : std::nullopt;
-    with_pose += d.pose.ok ? 1 : 0;
-    shown = vision::draw_detection(frame.image, d, cube, intrinsics,
-                                   source->describe() + " #" + std::to_string(frame.index));
+    try {
+      const vision::CubeDetection& d = detector->detect(frame.image, previous);
+      previous = d.pose.ok ? std::optional<Eigen::Isometry3d>(d.pose.T_C_B()) : std::nullopt;
+      with_pose += d.pose.ok ? 1 : 0;
+      shown = vision::draw_detection(frame.image, d, cube, intrinsics,
+                                     source->describe() + " #" + std::to_string(frame.index));
+    } catch (const std::exception& e) {
+      // A frame OpenCV refuses (another size or format than the camera's) ends the view.
+      fail(kExitBadInput, frame_name(*source, frame) + ": cannot use the frame (" + e.what() + ")");
+    }
     if (window) {
       cv::imshow("cubexr view", shown);
       const int key = cv::waitKey(1);
@@ -90,9 +112,7 @@ void run_view(const ViewOptions& o) {
                             (source->error().empty() ? "" : " (" + source->error() + ")"));
   std::printf("%s: %ld frames, %ld with the cube's pose\n", source->describe().c_str(), n,
               with_pose);
-  if (!o.snapshot.empty() && !cv::imwrite(o.snapshot, shown)) {
-    fail(kExitBadInput, "cannot write --snapshot " + o.snapshot);
-  }
+  if (!o.snapshot.empty()) write_snapshot(o.snapshot, shown);
 }
 
 }  // namespace

@@ -19,4 +19,17 @@ VisionInputs load_vision_inputs(std::string_view command, const std::string& int
   return inputs;
 }
 
+std::unique_ptr<vision::CubeDetector> make_cube_detector(std::string_view command,
+                                                         const VisionInputs& inputs,
+                                                         const std::string& cube_path,
+                                                         const vision::CubeDetectorParams& params,
+                                                         int exit_code) {
+  try {
+    return std::make_unique<vision::CubeDetector>(inputs.cube, inputs.intrinsics, params);
+  } catch (const std::exception& e) {
+    std::cerr << "cubexr " << command << ": " << cube_path << ": " << e.what() << "\n";
+    throw CLI::RuntimeError(exit_code);
+  }
+}
+
 }  // namespace cubexr::tools

@@ -252,7 +252,18 @@ ImuCalibration parse_calibration(const std::string& json_text, const std::string
   return cal;
 }
 
+// A device (/dev/full reads zeros for ever), a FIFO or a folder is never a calibration file:
+// reading one would hang or mislead, and renaming over one would replace it.
+void check_calibration_path(const std::filesystem::path& path) {
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status) || std::filesystem::is_regular_file(status)) return;
+  throw CalibrationFileError(path.string() +
+                             ": not a regular file (a calibration is a JSON file; name a file)");
+}
+
 ImuCalibration load_calibration(const std::filesystem::path& path) {
+  check_calibration_path(path);
   std::ifstream in(path);
   if (!in) throw CalibrationFileError(path.string() + ": cannot open for reading");
   std::stringstream text;
@@ -303,11 +314,16 @@ void save_calibration(const std::filesystem::path& path, ImuCalibration& calibra
   std::error_code ec;
   if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), ec);
   if (ec) throw CalibrationFileError(path.string() + ": cannot create directory: " + ec.message());
+  check_calibration_path(path);
   const std::filesystem::path temporary = path.string() + ".tmp";
   {
     std::ofstream out(temporary, std::ios::trunc);
     out << to_json(calibration);
-    if (!out) throw CalibrationFileError(temporary.string() + ": cannot write");
+    out.close();  // a full disk may only show when the buffer is flushed
+    if (!out) {
+      std::filesystem::remove(temporary, ec);
+      throw CalibrationFileError(temporary.string() + ": cannot write");
+    }
   }
   std::filesystem::rename(temporary, path, ec);
   if (ec) throw CalibrationFileError(path.string() + ": cannot replace: " + ec.message());

@@ -93,10 +93,17 @@ void check_calibration_keys(const Json::Value& object, const std::string& source
 // starting with '.') and std::runtime_error when neither variable is set.
 std::filesystem::path calibration_file_path(std::string_view device_id);
 
+// Throws CalibrationFileError when `path` exists and is not a regular file (a device such as
+// /dev/full, a FIFO, a folder): such a path is neither read nor replaced. Load and save check it
+// too; call it first to refuse before a long recording.
+void check_calibration_path(const std::filesystem::path& path);
+
 // Throw CalibrationFileError naming `source` (the file) and the key.
 ImuCalibration parse_calibration(const std::string& json_text, const std::string& source);
+// Throws CalibrationFileError naming the file (unreadable, not a regular file, malformed).
 ImuCalibration load_calibration(const std::filesystem::path& path);
-// Writes atomically (temporary file + rename), creating the directories; sets saved_utc.
+// Writes atomically (temporary file + rename), creating the directories; sets saved_utc. Throws
+// CalibrationFileError naming the file when it cannot be written (the temporary is removed).
 void save_calibration(const std::filesystem::path& path, ImuCalibration& calibration);
 // Throws std::invalid_argument when force_json is not empty and not a JSON object.
 std::string to_json(const ImuCalibration& calibration);

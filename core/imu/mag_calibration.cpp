@@ -73,6 +73,14 @@ Eigen::Matrix3d spd_sqrt(const Eigen::Matrix3d& spd) {
          eig.eigenvectors().transpose();
 }
 
+// The raw directions about the fitted centre, not the calibrated ones: a soft iron fitted to a
+// sliver of the sphere stretches that sliver over every direction.
+double coverage_about(const std::vector<Eigen::Vector3d>& raw, const Eigen::Vector3d& centre) {
+  SphereCoverage coverage;
+  for (const Eigen::Vector3d& x : raw) coverage.add(x - centre);
+  return coverage.coverage();
+}
+
 // unit_matrix maps the raw ellipsoid onto the unit sphere; choose the overall scale.
 void finish(MagCalibration& cal, const Eigen::Matrix3d& unit_matrix,
             const std::vector<Eigen::Vector3d>& raw, const MagFitParams& params) {
@@ -83,9 +91,7 @@ void finish(MagCalibration& cal, const Eigen::Matrix3d& unit_matrix,
   cal.field_norm_uT = stats.mean_uT;
   cal.residual_uT = stats.std_uT;
   cal.samples = raw.size();
-  SphereCoverage coverage;
-  for (const Eigen::Vector3d& x : raw) coverage.add(cal.apply(x));
-  cal.coverage = coverage.coverage();
+  cal.coverage = coverage_about(raw, cal.hard_iron_uT);
 }
 
 void require_samples(const std::vector<Eigen::Vector3d>& raw, std::size_t minimum) {
@@ -242,6 +248,27 @@ MagCalibration fit_mag(MagFitMethod method, const std::vector<Eigen::Vector3d>& 
     case MagFitMethod::kEllipsoid: break;
   }
   return fit_mag_ellipsoid(raw_uT, params);
+}
+
+MagFitAssessment assess_mag_fit(const std::vector<Eigen::Vector3d>& raw_uT,
+                                const MagCalibration& calibration) {
+  MagFitAssessment assessment;
+  if (raw_uT.empty()) return assessment;
+  const double n = static_cast<double>(raw_uT.size());
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& x : raw_uT) {
+    assessment.radius_uT += (x - calibration.hard_iron_uT).norm() / n;
+    mean += x / n;
+  }
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& x : raw_uT) covariance += (x - mean) * (x - mean).transpose() / n;
+  const double smallest =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(covariance).eigenvalues().minCoeff();
+  if (assessment.radius_uT > 0.0) {
+    assessment.spread_ratio = std::sqrt(std::max(0.0, smallest)) / assessment.radius_uT;
+  }
+  assessment.coverage = coverage_about(raw_uT, calibration.hard_iron_uT);
+  return assessment;
 }
 
 void SphereCoverage::add(const Eigen::Vector3d& direction) {

@@ -36,7 +36,7 @@ struct MagCalibration {
   Eigen::Matrix3d soft_iron = Eigen::Matrix3d::Identity();  // m = soft_iron (raw - hard_iron)
   double field_norm_uT = 0.0;  // mean |m| of the calibrated data
   double residual_uT = 0.0;    // std of |m| of the calibrated data
-  double coverage = 0.0;       // fraction of the sphere bins the data visits (SphereCoverage)
+  double coverage = 0.0;  // fraction of the sphere bins raw - hard_iron visits (SphereCoverage)
   std::size_t samples = 0;
 
   Eigen::Vector3d apply(const Eigen::Vector3d& raw_uT) const {
@@ -89,6 +89,28 @@ class SphereCoverage {
   int hit_count_ = 0;
 };
 double orientation_coverage(const std::vector<Eigen::Vector3d>& directions);
+
+// Whether a fit describes the Earth's field, judged on the raw readings (so neither the fit's
+// scale rule nor a --field-uT can hide a bad recording). A nearly still recording fits a tiny
+// ellipsoid to its noise, which every calibrated direction then "covers": its raw readings sit
+// at a few µT from the fitted centre instead of the field's 22-67 µT, and span a sliver of the
+// sphere.
+struct MagFitAssessment {
+  double radius_uT = 0.0;  // mean |raw - hard_iron|: the field strength as the sensor reads it
+  // sqrt of the smallest eigenvalue of the raw readings' covariance / radius: 0.58 for a sphere
+  // covered evenly, 0.29 along the axis of a hemisphere, ~0 for a turn about one axis.
+  double spread_ratio = 0.0;
+  double coverage = 0.0;  // SphereCoverage of raw - hard_iron (raw directions about the centre)
+};
+struct MagPlausibility {
+  // The geomagnetic field is 22-67 µT at the surface; a little room for an uncalibrated scale.
+  double min_field_uT = 15.0;
+  double max_field_uT = 80.0;
+  double min_spread_ratio = 0.15;
+  double min_coverage = 0.3;
+};
+MagFitAssessment assess_mag_fit(const std::vector<Eigen::Vector3d>& raw_uT,
+                                const MagCalibration& calibration);
 
 // The magnetometer-to-IMU rotation R_m of eq. 2.10 (m_I = R_m m_mag) from simultaneous
 // accelerometer readings and calibrated magnetometer readings: at rest (or slowly moving) the

@@ -29,22 +29,64 @@ std::string trim(const std::string& s) {
   return s.substr(first, last - first + 1);
 }
 
+// Grey or BGR, 8 bits per channel: what the detectors take.
+cv::Mat to_8bit_grey_or_bgr(const cv::Mat& image) {
+  cv::Mat converted = image;
+  if (converted.channels() == 4) cv::cvtColor(converted, converted, cv::COLOR_BGRA2BGR);
+  if (converted.depth() != CV_8U) {
+    converted.convertTo(converted, CV_8U, converted.depth() == CV_16U ? 1.0 / 257.0 : 1.0);
+  }
+  return converted;
+}
+
 }  // namespace
 
-ImageFolderSource::ImageFolderSource(const std::filesystem::path& folder) : folder_(folder) {
+std::vector<std::filesystem::path> image_files_in(const std::filesystem::path& folder) {
   std::error_code ec;
-  std::filesystem::directory_iterator it(folder_, ec);
-  if (ec) throw std::runtime_error("image folder '" + folder_.string() + "': cannot list (" + ec.message() + ")");
+  std::filesystem::directory_iterator it(folder, ec);
+  if (ec) {
+    throw std::runtime_error("image folder '" + folder.string() + "': cannot list (" +
+                             ec.message() + ")");
+  }
+  std::vector<std::filesystem::path> files;
   for (const auto& entry : it) {
-    if (entry.is_regular_file(ec) && is_image_name(entry.path())) {
-      files_.push_back(entry.path().filename().string());
-    }
+    if (entry.is_regular_file(ec) && is_image_name(entry.path())) files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end(), [](const auto& a, const auto& b) {
+    return a.filename().string() < b.filename().string();
+  });
+  return files;
+}
+
+cv::Mat read_image_file(const std::filesystem::path& path, int imread_flags, std::string& error) {
+  cv::Mat image;
+  try {
+    image = cv::imread(path.string(), imread_flags);
+  } catch (const cv::Exception& e) {
+    // The size limits fail as bare assertions ("pixels <= CV_IO_MAX_IMAGE_PIXELS"): say which.
+    const bool too_large = e.err.find("CV_IO_MAX_IMAGE") != std::string::npos;
+    error = path.string() + ": cannot decode the image (" +
+            (too_large ? "too large: OpenCV decodes at most 2^30 pixels, 2^20 a side, by default; "
+                       : "OpenCV refused it: ") +
+            e.err + ")";
+    return {};
+  } catch (const std::exception& e) {
+    error = path.string() + ": cannot decode the image (" + e.what() + ")";
+    return {};
+  }
+  if (image.empty()) error = path.string() + ": cannot read the image (missing, or not an image)";
+  return image;
+}
+
+ImageFolderSource::ImageFolderSource(const std::filesystem::path& folder) : folder_(folder) {
+  for (const std::filesystem::path& file : image_files_in(folder_)) {
+    files_.push_back(file.filename().string());
   }
   if (files_.empty()) {
     throw std::runtime_error("image folder '" + folder_.string() +
                              "': no images (*.png, *.jpg, *.jpeg, *.bmp)");
   }
-  std::sort(files_.begin(), files_.end());
+  std::error_code ec;
   const std::filesystem::path csv = folder_ / "times.csv";
   if (std::filesystem::exists(csv, ec)) load_times(csv);
 }
@@ -100,19 +142,15 @@ bool ImageFolderSource::read(Frame& frame) {
   if (next_ >= files_.size() || !error_.empty()) return false;
   const std::string& name = files_[next_];
   const std::filesystem::path path = folder_ / name;
-  cv::Mat image;
+  const cv::Mat image = read_image_file(path, cv::IMREAD_UNCHANGED, error_);
+  if (image.empty()) return false;
   try {
-    image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception&) {
-    image.release();
-  }
-  if (image.empty()) {
-    error_ = path.string() + ": cannot decode the image";
+    frame.image = to_8bit_grey_or_bgr(image);
+  } catch (const std::exception& e) {
+    error_ =
+        path.string() + ": cannot convert the image to 8-bit grey or colour (" + e.what() + ")";
     return false;
   }
-  if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
-  if (image.depth() != CV_8U) image.convertTo(image, CV_8U, image.depth() == CV_16U ? 1.0 / 257.0 : 1.0);
-  frame.image = image;
   frame.t_host_ns = has_times() ? times_ns_[next_] : protocol::host_now_ns();
   frame.index = next_;
   frame.name = name;

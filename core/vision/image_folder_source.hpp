@@ -17,6 +17,15 @@
 
 namespace cubexr::vision {
 
+// The image files (*.png, *.jpg, *.jpeg, *.bmp; case-insensitive) directly in `folder`, as full
+// paths in name order. Throws std::runtime_error naming the folder when it cannot be listed.
+std::vector<std::filesystem::path> image_files_in(const std::filesystem::path& folder);
+
+// cv::imread that never throws: OpenCV throws (not returns empty) for an image beyond its size
+// limits (more than 2^30 pixels, or a side over 2^20) or memory. Empty on failure, with `error`
+// naming the file and the reason.
+cv::Mat read_image_file(const std::filesystem::path& path, int imread_flags, std::string& error);
+
 class ImageFolderSource final : public FrameSource {
  public:
   // Throws std::runtime_error naming the folder (or times.csv and its line) when the folder

@@ -225,6 +225,22 @@ TEST_F(FusionCliTest, FuseBadInputIsNamed) {
   for (const auto& row : rows) EXPECT_TRUE(std::isnan(row.p_W_M.x()));
 }
 
+// Issue 19: camera poses that never meet the IMU recording (another clock) gave an all-NaN
+// output and exit 0. Now a warning naming both files and exit 1; the output is still written.
+TEST_F(FusionCliTest, FuseWithoutOverlapWarnsAndFails) {
+  const std::string imu = write_broad(1.0);  // t_s 5 .. 6
+  const std::string cam = tmp_.file("cam.csv");
+  std::ofstream(cam) << "t_s,arrival_s,px,py,pz,qw,qx,qy,qz\n100.0,100.04,0,0,0,1,0,0,0\n"
+                        "100.1,100.14,0,0,0,1,0,0,0\n";
+  const std::string out = tmp_.file("out.csv");
+  std::string err;
+  EXPECT_EQ(fuse({"--imu", imu, "--camera", cam, "--output", out}, &err), 1);
+  EXPECT_NE(err.find("warning"), std::string::npos) << err;
+  EXPECT_NE(err.find("cam.csv"), std::string::npos) << err;
+  EXPECT_NE(err.find("broad.csv"), std::string::npos) << err;
+  EXPECT_EQ(fusion::read_pose_csv(out).size(), 200u);
+}
+
 // The whole pipeline on a real recording: camsim from the optical reference, then fuse; the
 // ESKF must track the reference.
 TEST_F(FusionCliTest, BroadCamsimThenFuse) {

@@ -44,6 +44,8 @@ cubexr_add_test(cubexr_imu_calibrate_cli_test
   SOURCES calibrate_cli_test.cpp
   LIBS cubexr_imu_plot cubexr_tools cubexr_fw_host cubexr_sim
   LABELS integration)
+target_compile_definitions(cubexr_imu_calibrate_cli_test PRIVATE
+  CUBEXR_BROAD_DIR="${CUBEXR_ROOT}/../shared/data/broad")
 cubexr_add_test(cubexr_sensor_delay_test
   SOURCES sensor_delay_test.cpp
   LIBS cubexr_imu cubexr_fw_core

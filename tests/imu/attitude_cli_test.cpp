@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <CLI/CLI.hpp>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -170,6 +171,78 @@ TEST_F(AttitudeCliTest, BadInputsGiveClearErrors) {
 
   EXPECT_NE(run({"--input", in, "--output", out, "--filter", "kalman"}, &err), 0);
   EXPECT_NE(run({"--output", out}, &err), 0);  // --input is required
+}
+
+// Issue 19, bug 7: t_s + 10 s from row 1000 on. The filter refused the 10 s step, and then every
+// later row (each measured from the last accepted one) as well, and exited 0.
+TEST_F(AttitudeCliTest, ATimeGapRestartsTheFilter) {
+  const std::string in = (dir_ / "gap.csv").string();
+  {
+    std::ofstream file(in);
+    file << "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n";
+    // Turning at 0.5 rad/s about z, so a frozen output (rows repeating one orientation) shows.
+    for (int i = 0; i < 2000; ++i) {
+      const double t = 0.01 * i + (i >= 999 ? 10.0 : 0.0);
+      file << t << ",0,0,0.5,0,0," << kG << ",20,0,-40\n";
+    }
+  }
+  const std::string out = (dir_ / "out.csv").string();
+  std::string err;
+  ASSERT_EQ(run({"--input", in, "--output", out, "--no-mag"}, &err), 0) << err;
+  EXPECT_NE(err.find("gap.csv"), std::string::npos) << err;
+  EXPECT_NE(err.find("restarts"), std::string::npos) << err;
+  EXPECT_EQ(err.find("rejected"), std::string::npos) << err;
+  std::string header;
+  const auto rows = read_output(out, &header);
+  ASSERT_EQ(rows.size(), 2000u);
+  // After the gap the orientation moves on: 0.5 rad/s over the last 500 rows (5 s).
+  const Eigen::Quaterniond q_a(rows[1499][1], rows[1499][2], rows[1499][3], rows[1499][4]);
+  const Eigen::Quaterniond q_b(rows[1999][1], rows[1999][2], rows[1999][3], rows[1999][4]);
+  EXPECT_NEAR(q_a.angularDistance(q_b), 2.5, 0.1);
+}
+
+TEST_F(AttitudeCliTest, MostRowsRejectedIsAFailure) {
+  const std::string in = (dir_ / "back.csv").string();
+  {
+    std::ofstream file(in);
+    file << "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n";
+    // The clock steps back by 100 s after 100 rows: the rest is never after the last accepted row.
+    for (int i = 0; i < 400; ++i) {
+      file << 100.0 + 0.01 * i - (i >= 100 ? 100.0 : 0.0) << ",0,0,0,0,0," << kG << ",20,0,-40\n";
+    }
+  }
+  const std::string out = (dir_ / "out.csv").string();
+  std::string err;
+  EXPECT_EQ(run({"--input", in, "--output", out}, &err), 1);
+  EXPECT_NE(err.find("300 of 400 rows rejected"), std::string::npos) << err;
+  EXPECT_NE(err.find("most rows"), std::string::npos) << err;
+  std::string header;
+  EXPECT_EQ(read_output(out, &header).size(), 400u);  // written all the same
+}
+
+TEST_F(AttitudeCliTest, UnusableInputsAreNamed) {
+  const std::string out = (dir_ / "out.csv").string();
+  // Exit 4, and the error names the input and what is wrong with it.
+  const auto expect_refused = [&](const std::string& input, const std::string& what) {
+    std::string err;
+    EXPECT_EQ(run({"--input", input, "--output", out}, &err), 4) << input;
+    EXPECT_NE(err.find(input), std::string::npos) << err;
+    EXPECT_NE(err.find(what), std::string::npos) << err;
+  };
+  // A UTF-8 byte-order mark (some spreadsheets write one).
+  const std::string bom = (dir_ / "bom.csv").string();
+  std::ofstream(bom) << "\xEF\xBB\xBFt_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n"
+                        "0,0,0,0,0,0,9.8,20,0,-40\n";
+  expect_refused(bom, "byte-order mark");
+  expect_refused(dir_.string(), "a folder");
+  // A gyroscope column that is NaN throughout.
+  const std::string nan = (dir_ / "nan.csv").string();
+  {
+    std::ofstream file(nan);
+    file << "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n";
+    for (int i = 0; i < 20; ++i) file << 0.01 * i << ",0,nan,0,0,0,9.8,20,0,-40\n";
+  }
+  expect_refused(nan, "'gyr_y' has no finite value");
 }
 
 }  // namespace

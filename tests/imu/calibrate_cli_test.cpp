@@ -16,6 +16,8 @@
 #include "core/protocol/device_id.hpp"
 #include "core/sim/imu_error_model.hpp"
 #include "firmware/host/simulated_device.hpp"
+#include "tests/support/cli_runner.hpp"
+#include "tests/support/scoped_env.hpp"
 
 namespace cubexr::tools {
 void register_calibrate(CLI::App& app);
@@ -55,13 +57,21 @@ class CalibrateCliTest : public ::testing::Test {
   std::filesystem::path dir_;
 };
 
-TEST_F(CalibrateCliTest, MagAgainstSimulatedFigure8) {
+// A simulated cube at 200 Hz on a free port, its id unique to this process.
+fwhost::SimulatedDeviceParams simulated_cube(const std::string& motion, uint64_t seed,
+                                             uint64_t id_suffix) {
   fwhost::SimulatedDeviceParams params;
-  params.device_id = 0x020000000000ull | (static_cast<uint64_t>(getpid() & 0xFFFFFF) << 8) | 0x31;
+  params.device_id =
+      0x020000000000ull | (static_cast<uint64_t>(getpid() & 0xFFFFFF) << 8) | id_suffix;
   params.port = 0;
-  params.cube.motion = "figure8";
-  params.cube.seed = 3;
+  params.cube.motion = motion;
+  params.cube.seed = seed;
   params.imu_rate_hz = 200;
+  return params;
+}
+
+TEST_F(CalibrateCliTest, MagAgainstSimulatedFigure8) {
+  const fwhost::SimulatedDeviceParams params = simulated_cube("figure8", 3, 0x31);
   fwhost::SimulatedDevice device(params);
   const std::string id = protocol::format_device_id(params.device_id);
   const std::filesystem::path out = dir_ / "cube.json";
@@ -176,6 +186,65 @@ TEST_F(CalibrateCliTest, BadArgumentsAndBadFiles) {
   EXPECT_EQ(run({"gyro", "--input", (dir_ / "x.csv").string(), "--out", (dir_ / "bad.json").string()}), 4);
   // Too little data to calibrate.
   EXPECT_EQ(run({"mag", "--input", (dir_ / "x.csv").string(), "--out", (dir_ / "ok.json").string()}), 1);
+}
+
+// Issue 19, bug 4: with a fresh XDG_DATA_HOME the plot was written into devices/ before that
+// folder existed, and nothing was saved.
+TEST_F(CalibrateCliTest, GyroLiveSavesForANewUser) {
+  const fwhost::SimulatedDeviceParams params = simulated_cube("rest", 4, 0x32);
+  fwhost::SimulatedDevice device(params);
+  const std::string id = protocol::format_device_id(params.device_id);
+  const std::filesystem::path data_home = dir_ / "fresh-data-home";  // does not exist yet
+  const test::EnvVar xdg("XDG_DATA_HOME", data_home.c_str());
+  device.start();
+  const int code =
+      run({"gyro", "--device", id, "--target", "127.0.0.1:" + std::to_string(device.port()),
+           "--only-targets", "--seconds", "3"});
+  device.stop();
+  ASSERT_EQ(code, 0);
+  const std::filesystem::path devices = data_home / "cubexr" / "devices";
+  const ImuCalibration cal = load_calibration(devices / (id + ".json"));
+  EXPECT_TRUE(cal.has_gyro);
+  EXPECT_EQ(cal.device_id, id);
+  EXPECT_GT(std::filesystem::file_size(devices / (id + "-gyro.png")), 1000u);
+}
+
+// Issue 19, bug 5: the first 2000 rows of BROAD trial 02 (1.6 deg of rotation) passed as a
+// magnetometer calibration: "coverage 100 %", field 1.15 uT (the trial's is 44.7 uT), rc 0.
+TEST_F(CalibrateCliTest, MagRefusesANearlyStillRecording) {
+  const std::filesystem::path trial =
+      std::filesystem::path(CUBEXR_BROAD_DIR) / "02_undisturbed_slow_rotation_B.csv";
+  if (!std::filesystem::exists(trial)) GTEST_SKIP() << trial << " absent (no ../shared)";
+  const std::filesystem::path head = dir_ / "head.csv";
+  {
+    std::ifstream in(trial);
+    std::ofstream out(head);
+    std::string line;
+    for (int i = 0; i < 2001 && std::getline(in, line); ++i) out << line << "\n";
+  }
+  const std::filesystem::path out = dir_ / "m.json";
+  std::string err;
+  EXPECT_EQ(cubexr::testing::run_cli_command(
+                tools::register_calibrate, "calibrate",
+                {"mag", "--input", head.string(), "--out", out.string()}, &err),
+            1);
+  EXPECT_NE(err.find("outside the Earth's"), std::string::npos) << err;
+  EXPECT_NE(err.find("every direction"), std::string::npos) << err;
+  EXPECT_FALSE(std::filesystem::exists(out));  // nothing saved
+}
+
+// Issue 19, bug 9: `--out /dev/full` hung reading the device as an existing calibration.
+TEST_F(CalibrateCliTest, OutThatIsNotARegularFileIsRefused) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  std::ofstream(dir_ / "x.csv")
+      << "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n0,0,0,0,0,0,9.8,1,2,3\n";
+  std::string err;
+  EXPECT_EQ(cubexr::testing::run_cli_command(
+                tools::register_calibrate, "calibrate",
+                {"mag", "--input", (dir_ / "x.csv").string(), "--out", "/dev/full"}, &err),
+            4);
+  EXPECT_NE(err.find("/dev/full: not a regular file"), std::string::npos) << err;
+  EXPECT_TRUE(std::filesystem::is_character_file("/dev/full"));
 }
 
 }  // namespace

@@ -1,13 +1,14 @@
 // Per-device calibration files: round trip, errors that name file and key, apply().
+#include "core/imu/calibration_store.hpp"
+
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <Eigen/Geometry>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
-
-#include "core/imu/calibration_store.hpp"
 
 namespace cubexr::imu {
 namespace {
@@ -189,6 +190,29 @@ TEST_F(CalibrationStoreTest, ForceSectionPassesThroughUnchanged) {
                "an object");
   none.force_json = "[1, 2]";
   EXPECT_THROW(to_json(none), std::invalid_argument);
+}
+
+// Issue 19, bug 9: /dev/full (zeros for ever) was read as an "existing" calibration and hung;
+// a FIFO would block. A path that is not a regular file is neither read nor replaced.
+TEST_F(CalibrationStoreTest, NotARegularFileIsNeitherReadNorReplaced) {
+  const std::filesystem::path fifo = dir_ / "pipe.json";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::filesystem::path& path : {fifo, dir_}) {
+    try {
+      load_calibration(path);
+      ADD_FAILURE() << path << " was read";
+    } catch (const CalibrationFileError& error) {
+      EXPECT_NE(std::string(error.what()).find(path.string() + ": not a regular file"),
+                std::string::npos)
+          << error.what();
+    }
+  }
+  ImuCalibration cal = example();
+  EXPECT_THROW(save_calibration(fifo, cal), CalibrationFileError);
+  EXPECT_TRUE(std::filesystem::is_fifo(fifo));  // not renamed over
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "pipe.json.tmp"));
+  EXPECT_THROW(check_calibration_path(fifo), CalibrationFileError);
+  EXPECT_NO_THROW(check_calibration_path(dir_ / "absent.json"));
 }
 
 }  // namespace

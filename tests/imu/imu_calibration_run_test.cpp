@@ -257,6 +257,70 @@ TEST(ImuCalibrationRun, MagWithTooFewReadingsFails) {
   EXPECT_FALSE(cal.has_mag);
 }
 
+// Readings of a field seen from a cube turned by R_W_B(t), with sensor noise.
+std::vector<protocol::ImuSample> mag_samples(const std::function<Eigen::Matrix3d(double)>& R_W_B,
+                                             double seconds, double noise_uT) {
+  const Eigen::Vector3d field_W(0.0, 16.0, -41.7);  // 44.7 uT, as in BROAD trial 02
+  const Eigen::Vector3d hard_iron(15.0, -8.0, 22.0);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, noise_uT);
+  std::vector<protocol::ImuSample> samples;
+  for (int i = 0; i < static_cast<int>(seconds * 100.0); ++i) {
+    const double t = i / 100.0;
+    const Eigen::Matrix3d R = R_W_B(t);
+    const Eigen::Vector3d mag =
+        R.transpose() * field_W + hard_iron + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    protocol::ImuSample s =
+        sample_at(t, Eigen::Vector3d::Zero(), R.transpose() * Eigen::Vector3d(0, 0, kG));
+    for (int k = 0; k < 3; ++k) s.mag_uT[k] = mag(k);
+    s.mag_valid = true;
+    samples.push_back(s);
+  }
+  return samples;
+}
+
+// Issue 19, bug 5: a still cube's noise fitted as a 1 uT "field" passed with coverage 100 %.
+TEST(ImuCalibrationRun, MagRefusesANearlyStillCube) {
+  for (const double known_field_uT : {0.0, 44.7}) {  // --field-uT must not hide it either
+    ImuCalibrationRun::Params params;
+    params.sensor = ImuSensor::kMag;
+    params.field_uT = known_field_uT;
+    ImuCalibrationRun run(params);
+    // 1.6 degrees of wobble in 30 s.
+    const auto wobble = [](double t) {
+      return Eigen::AngleAxisd(0.028 * std::sin(0.2 * t), Eigen::Vector3d::UnitX())
+          .toRotationMatrix();
+    };
+    bool done = false;
+    for (const protocol::ImuSample& s : mag_samples(wobble, 30.0, 0.3))
+      done = done || run.add(s).done;
+    EXPECT_FALSE(done) << "the progress counted the noise as coverage";
+    EXPECT_EQ(run.progress().fraction, 0.0);
+    imu::ImuCalibration cal;
+    const Result result = run.finish(cal);
+    EXPECT_FALSE(result.ok);
+    EXPECT_FALSE(cal.has_mag);
+    EXPECT_NE(result.error.find("outside the Earth's 15-80 uT"), std::string::npos) << result.error;
+    EXPECT_NE(result.error.find("every direction"), std::string::npos) << result.error;
+  }
+}
+
+// Turned about the vertical only (on a table): the readings trace a circle, not the sphere.
+TEST(ImuCalibrationRun, MagRefusesTurnsAboutOneAxis) {
+  ImuCalibrationRun::Params params;
+  params.sensor = ImuSensor::kMag;
+  ImuCalibrationRun run(params);
+  const auto spin = [](double t) {
+    return Eigen::AngleAxisd(0.8 * t, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  };
+  for (const protocol::ImuSample& s : mag_samples(spin, 30.0, 0.3)) run.add(s);
+  imu::ImuCalibration cal;
+  const Result result = run.finish(cal);
+  EXPECT_FALSE(result.ok);
+  EXPECT_FALSE(cal.has_mag);
+  EXPECT_NE(result.error.find("too few axes"), std::string::npos) << result.error;
+}
+
 TEST(ImuCalibrationRun, SensorNames) {
   for (const ImuSensor s : {ImuSensor::kGyro, ImuSensor::kMag, ImuSensor::kAccel}) {
     EXPECT_EQ(parse_imu_sensor(to_string(s)), s);

@@ -16,3 +16,9 @@ cubexr_add_test(cubexr_pausing_motion_test
   SOURCES pausing_motion_test.cpp
   LIBS cubexr_sim
   LABELS unit)
+
+# `cubexr sim`'s argument checks (in-process; nothing starts when they fail).
+cubexr_add_test(cubexr_sim_cli_test
+  SOURCES sim_cli_test.cpp
+  LIBS cubexr_tools
+  LABELS unit)

@@ -128,4 +128,98 @@ TEST_F(DetectCliTest, BadInputsAreNamed) {
   EXPECT_EQ(rows[1][1], "0");
 }
 
+// `cubexr detect` with a manifest camera ("camera-640x360") and the default cube.
+int detect_with(const std::string& camera, const std::string& output,
+                const std::vector<std::string>& images, std::string* err) {
+  const std::string manifest = CUBEXR_MANIFEST_DIR;
+  std::vector<std::string> args = {"--intrinsics", manifest + "/" + camera + ".yaml",
+                                   "--cube",       manifest + "/cube-default.json",
+                                   "--output",     output};
+  args.insert(args.end(), images.begin(), images.end());
+  return cubexr::testing::run_cli_command(cubexr::tools::register_detect, "detect", args, err);
+}
+
+// The PNG signature and one chunk: length, type, data, CRC-32 of type and data (big-endian).
+std::string png_chunk(const std::string& type, const std::string& data) {
+  const auto be32 = [](uint32_t v) {
+    return std::string{static_cast<char>(v >> 24), static_cast<char>(v >> 16),
+                       static_cast<char>(v >> 8), static_cast<char>(v)};
+  };
+  uint32_t crc = 0xffffffffu;
+  for (const unsigned char byte : type + data) {
+    crc ^= byte;
+    for (int bit = 0; bit < 8; ++bit) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+  }
+  return be32(static_cast<uint32_t>(data.size())) + type + data + be32(~crc);
+}
+
+// A 40000 x 40000 8-bit grey PNG as far as its header goes (OpenCV checks the size from the
+// header, before it decodes anything): what issue 19's 1.6 MB file is to cv::imread, in 70 bytes.
+void write_oversized_png(const std::string& path) {
+  const std::string ihdr{0, 0, '\x9c', '\x40', 0, 0, '\x9c', '\x40', 8, 0, 0, 0, 0};
+  const std::string empty_zlib{'\x78', '\x9c', '\x03', 0, 0, 0, 0, 1};
+  std::ofstream(path, std::ios::binary) << "\x89PNG\r\n\x1a\n" + png_chunk("IHDR", ihdr) +
+                                               png_chunk("IDAT", empty_zlib) +
+                                               png_chunk("IEND", "");
+}
+
+// Issue 19, bug 6: cv::imread threw, uncaught (rc 134).
+TEST_F(DetectCliTest, OversizedImageIsNamedNotACrash) {
+  const std::string huge = (dir_ / "huge.png").string();
+  write_oversized_png(huge);
+  const std::string out = (dir_ / "poses.csv").string();
+  std::string err;
+  EXPECT_EQ(detect_with("camera-default", out, {huge}, &err), 1);
+  EXPECT_NE(err.find("huge.png: cannot decode the image (too large"), std::string::npos) << err;
+  const auto rows = read_csv(out);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1][0], huge);
+  EXPECT_EQ(rows[1][1], "0");
+}
+
+// An image of another resolution than the intrinsics' would give a wrong pose: refused, named.
+TEST_F(DetectCliTest, ImageOfTheWrongSizeIsAnError) {
+  const std::string small = (dir_ / "small.png").string();
+  ASSERT_TRUE(cv::imwrite(small, cv::Mat(100, 120, CV_8UC1, cv::Scalar(128))));
+  const std::string out = (dir_ / "poses.csv").string();
+  std::string err;
+  EXPECT_EQ(detect_with("camera-640x360", out, {small}, &err), 1);
+  EXPECT_NE(err.find("small.png: 120x100"), std::string::npos) << err;
+  EXPECT_NE(err.find("640x360"), std::string::npos) << err;
+  const auto rows = read_csv(out);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1][1], "0");
+}
+
+// Issue 19, bug 9: a full disk went unnoticed (exit 0).
+TEST_F(DetectCliTest, UnwritableOutputFails) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const std::string blank = (dir_ / "blank.png").string();
+  ASSERT_TRUE(cv::imwrite(blank, cv::Mat(360, 640, CV_8UC1, cv::Scalar(128))));
+  std::string err;
+  EXPECT_EQ(detect_with("camera-640x360", "/dev/full", {blank}, &err), 4);
+  EXPECT_NE(err.find("/dev/full"), std::string::npos) << err;
+}
+
+// A folder stands for its images in name order (the README's "image folders").
+TEST_F(DetectCliTest, FolderStandsForItsImages) {
+  const fs::path folder = dir_ / "shots";
+  fs::create_directories(folder);
+  const cv::Mat blank(360, 640, CV_8UC1, cv::Scalar(128));
+  ASSERT_TRUE(cv::imwrite((folder / "b.png").string(), blank));
+  ASSERT_TRUE(cv::imwrite((folder / "a.jpg").string(), blank));
+  std::ofstream(folder / "notes.txt") << "not an image\n";
+  const std::string out = (dir_ / "poses.csv").string();
+  std::string err;
+  ASSERT_EQ(detect_with("camera-640x360", out, {folder.string()}, &err), 0) << err;
+  const auto rows = read_csv(out);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][0], (folder / "a.jpg").string());
+  EXPECT_EQ(rows[2][0], (folder / "b.png").string());
+  // An empty folder is an error naming it.
+  fs::create_directories(dir_ / "none");
+  EXPECT_EQ(detect_with("camera-640x360", out, {(dir_ / "none").string()}, &err), 4);
+  EXPECT_NE(err.find("none"), std::string::npos) << err;
+}
+
 }  // namespace

@@ -22,6 +22,35 @@ Eigen::Vector3d vec(const double (&v)[3]) {
   return {v[0], v[1], v[2]};
 }
 
+constexpr const char* kTurnEveryWay =
+    "turn the cube slowly through every direction (each face up, and around it), away from "
+    "magnets and steel, and record again";
+
+// Empty when the fit describes the Earth's field; else what was wrong, with the figures, and
+// what to do.
+std::string mag_fit_problem(const imu::MagFitAssessment& a, const imu::MagPlausibility& limits) {
+  if (!(a.radius_uT >= limits.min_field_uT && a.radius_uT <= limits.max_field_uT)) {
+    return formatted(
+        "the fitted field is %.2f uT, outside the Earth's %.0f-%.0f uT: the readings do not "
+        "trace the field's sphere (the cube barely turned, or a magnet is near); %s",
+        a.radius_uT, limits.min_field_uT, limits.max_field_uT, kTurnEveryWay);
+  }
+  if (!(a.spread_ratio >= limits.min_spread_ratio)) {
+    return formatted(
+        "the readings spread only %.0f %% of the fitted field's %.1f uT in their narrowest "
+        "direction (at least %.0f %%; every direction gives 58 %%): the cube turned about too "
+        "few axes; %s",
+        100.0 * a.spread_ratio, a.radius_uT, 100.0 * limits.min_spread_ratio, kTurnEveryWay);
+  }
+  if (!(a.coverage >= limits.min_coverage)) {
+    return formatted(
+        "the readings point in %.0f %% of the directions about the fitted centre (at least "
+        "%.0f %%); %s",
+        100.0 * a.coverage, 100.0 * limits.min_coverage, kTurnEveryWay);
+  }
+  return {};
+}
+
 }  // namespace
 
 const char* to_string(ImuSensor sensor) {
@@ -133,7 +162,11 @@ void ImuCalibrationRun::update_mag(bool new_reading, double t) {
       for (const Eigen::Vector3d& m : mag_uT_) coverage_.add(m - centre);
     }
   }
-  const double coverage = coverage_.coverage();
+  // About a centre inside the noise of a still cube every direction is "covered": nothing counts
+  // until the readings span at least the weakest Earth field's diameter on some axis.
+  const bool spans_field =
+      (mag_hi_ - mag_lo_).maxCoeff() >= 2.0 * imu::MagPlausibility{}.min_field_uT;
+  const double coverage = spans_field ? coverage_.coverage() : 0.0;
   progress_.fraction = coverage / params_.coverage_goal;
   format_into(progress_.advice, "orientation coverage %d %% (turn the cube every way)",
               static_cast<int>(100 * coverage));
@@ -228,6 +261,12 @@ Result ImuCalibrationRun::finish_mag(imu::ImuCalibration& cal) const {
     fit = imu::fit_mag(method, mag_uT_, imu::MagFitParams{params_.field_uT});
   } catch (const std::exception& error) {
     result.error = error.what();
+    return result;
+  }
+  const std::string problem =
+      mag_fit_problem(imu::assess_mag_fit(mag_uT_, fit), imu::MagPlausibility{});
+  if (!problem.empty()) {
+    result.error = "magnetometer calibration refused: " + problem;
     return result;
   }
   // Soft iron stored SPD; Merayo's triangular factor splits into SPD x rotation (A = R P).

@@ -1,0 +1,36 @@
+// `cubexr sim` in-process: arguments that would make cube i's id or port (id + i, port + i) run
+// past their last value are refused before any cube starts.
+#include <gtest/gtest.h>
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+#include "tests/support/cli_runner.hpp"
+#include "tools/commands.hpp"
+
+namespace {
+
+int run_sim(const std::vector<std::string>& args, std::string* err) {
+  return cubexr::testing::run_cli_command(cubexr::tools::register_sim, "sim", args, err);
+}
+
+// Issue 19: the second cube of `--id ffffffffffff --count 2` wrapped round to 000000000000.
+TEST(SimCli, IdsThatWouldWrapAreRefused) {
+  std::string err;
+  EXPECT_EQ(
+      run_sim({"--id", "ffffffffffff", "--count", "2", "--port", "0", "--seconds", "0.1"}, &err),
+      2);
+  EXPECT_NE(err.find("ffffffffffff"), std::string::npos) << err;
+  EXPECT_NE(err.find("--count 2"), std::string::npos) << err;
+  EXPECT_NE(err.find("fffffffffffe"), std::string::npos) << err;  // the last id that fits
+}
+
+TEST(SimCli, PortsThatWouldWrapAreRefused) {
+  std::string err;
+  EXPECT_EQ(run_sim({"--port", "65535", "--count", "3", "--seconds", "0.1"}, &err), 2);
+  EXPECT_NE(err.find("--port 65535"), std::string::npos) << err;
+  EXPECT_NE(err.find("65533"), std::string::npos) << err;
+}
+
+}  // namespace
