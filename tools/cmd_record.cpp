@@ -10,7 +10,8 @@
 //
 // Exit codes: 0 recorded; 1 no IMU sample arrived; 2 the device was not found or stopped
 // streaming before the first sample; 4 bad arguments, the camera or an output that cannot be
-// opened or written.
+// opened or written (a write error, e.g. a full disk, stops the recording at once: the session
+// keeps what was written before it).
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -86,6 +87,23 @@ void print_progress(const tracker::SessionRecorder& recorder, bool final_line) {
       static_cast<unsigned long long>(p.poses), tracker::to_string(p.state),
       static_cast<unsigned long long>(p.dropped), final_line ? "\n" : "");
   std::fflush(stderr);
+}
+
+// The recording stopped at a write error: why, and what the session holds up to there (none of
+// it, when not one IMU sample was written: then no session is left behind).
+[[noreturn]] void fail_at_write_error(const std::string& out, const tracker::SessionInfo& written,
+                                      const std::string& error) {
+  if (written.counts.imu == 0) {
+    std::error_code ec;
+    std::filesystem::remove_all(out, ec);
+    fail(kExitBadInput, error + "; no IMU sample was written, " + out + " removed");
+  }
+  char held[160];
+  std::snprintf(held, sizeof held, "%.1f s (%llu IMU samples, %llu frames)", written.duration_s,
+                static_cast<unsigned long long>(written.counts.imu),
+                static_cast<unsigned long long>(written.counts.frames));
+  fail(kExitBadInput, error + "\n  " + out + " holds the session up to then: " + held +
+                          "; cubexr replay reads it");
 }
 
 void run_record(const RecordOptions& o) {
@@ -233,6 +251,7 @@ void run_record(const RecordOptions& o) {
   while (!sleep_or_interrupted(std::chrono::milliseconds(50))) {
     const auto now = std::chrono::steady_clock::now();
     const tracker::RecorderProgress p = recorder->progress();
+    if (recorder->write_error()) break;  // finish() reports it: nothing more would be written
     if (p.imu == 0 && now - start > std::chrono::duration<double>(o.connect_timeout_s)) {
       exit_code = kExitNoDevice;
       char seconds[32];
@@ -254,13 +273,15 @@ void run_record(const RecordOptions& o) {
   }
   tracker.stop();
   if (simulation.device) simulation.device->stop();
-  print_progress(*recorder, true);
-  tracker::SessionInfo written;
+  std::string write_error;
   try {
-    written = recorder->finish();
+    recorder->finish();
   } catch (const std::exception& e) {
-    fail(kExitBadInput, e.what());
+    write_error = e.what();
   }
+  print_progress(*recorder, true);  // what the files hold
+  const tracker::SessionInfo& written = recorder->info();
+  if (!write_error.empty()) fail_at_write_error(o.out, written, write_error);
   if (written.counts.imu == 0) {
     // Nothing was recorded: leave no session behind that looks like one.
     std::error_code ec;

@@ -5,8 +5,10 @@
 //
 //   cubexr replay --session DIR --output POSES.csv [--mode seed|eskf] [--redetect] [--stats]
 //
-// Exit codes: 0 success; 1 the session has no IMU sample; 4 bad arguments, a malformed session
-// (the message names the file and line or key) or an output that cannot be written.
+// Exit codes: 0 success (warnings on stderr: a session marked incomplete, files shorter than
+// session.json counts, frames missing for --redetect); 1 the session has no IMU sample; 4 bad
+// arguments, a malformed session (the message names the file and line or key), --redetect
+// without frames/, or an output that cannot be written.
 #include <json/value.h>
 #include <json/writer.h>
 
@@ -104,6 +106,7 @@ void run_replay(const ReplayOptionsCli& o) {
   }
   flush();
   if (std::fclose(out) != 0 || write_failed) fail(kExitBadInput, "--output '" + o.output + "': write failed");
+  for (const std::string& warning : result.warnings) std::cerr << "cubexr replay: warning: " << warning << "\n";
   if (result.imu_samples == 0) fail(kExitNoSamples, o.session + ": the session has no IMU sample");
   if (o.stats) {
     Json::StreamWriterBuilder writer;

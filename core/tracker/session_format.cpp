@@ -2,6 +2,7 @@
 
 #include <json/json.h>
 
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <system_error>
 
 #include "core/imu/csv_fields.hpp"
 #include "core/imu/json_params.hpp"
@@ -330,7 +332,44 @@ auto load_named_file(const Json::Value& object, const char* key, const std::file
   }
 }
 
-std::string utc_now() {
+Json::StreamWriterBuilder json_writer() {
+  Json::StreamWriterBuilder writer;
+  writer["indentation"] = "  ";
+  writer["precision"] = 17;
+  return writer;
+}
+
+std::string os_error_text(int error) {
+  return error != 0 ? std::generic_category().message(error) : std::string("write failed");
+}
+
+// `text` into `path` whole or not at all: written beside it and renamed over it, so that a full
+// disk leaves the previous file as it was instead of an empty one.
+void replace_file(const std::filesystem::path& path, const std::string& text) {
+  const std::filesystem::path partial = path.string() + ".partial";
+  std::FILE* out = std::fopen(partial.c_str(), "w");
+  if (!out) throw SessionFormatError(path.string() + ": cannot create: " + os_error_text(errno));
+  errno = 0;
+  bool written = std::fwrite(text.data(), 1, text.size(), out) == text.size() && std::fflush(out) == 0;
+  int error = errno;
+  if (std::fclose(out) != 0 && written) {
+    written = false;
+    error = errno;
+  }
+  std::error_code ec;
+  if (written) {
+    std::filesystem::rename(partial, path, ec);
+    if (!ec) return;
+  }
+  std::error_code ignored;  // the error worth reporting is the one above
+  std::filesystem::remove(partial, ignored);
+  throw SessionFormatError(path.string() + ": cannot write: " +
+                           (written ? ec.message() : os_error_text(error)));
+}
+
+}  // namespace
+
+std::string utc_now_iso8601() {
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
   gmtime_r(&now, &tm);
@@ -338,8 +377,6 @@ std::string utc_now() {
   std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return text;
 }
-
-}  // namespace
 
 std::optional<protocol::LinkState> parse_link_state(std::string_view name) {
   using protocol::LinkState;
@@ -353,11 +390,24 @@ std::optional<protocol::LinkState> parse_link_state(std::string_view name) {
 }
 
 void write_session_info(const std::filesystem::path& dir, const SessionInfo& info) {
+  write_session_json(dir, info);
+  try {
+    if (info.intrinsics) vision::save_intrinsics((dir / kSessionIntrinsics).string(), *info.intrinsics);
+    replace_file(dir / kSessionCube,
+                 Json::writeString(json_writer(), vision::cube_model_to_json(info.model)) + "\n");
+  } catch (const SessionFormatError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw SessionFormatError(e.what());
+  }
+}
+
+void write_session_json(const std::filesystem::path& dir, const SessionInfo& info) {
   const std::string file = (dir / kSessionJson).string();
   Json::Value root(Json::objectValue);
   root["format"] = "cubexr-session";
   root["version"] = SessionInfo::kVersion;
-  root["created_utc"] = info.created_utc.empty() ? utc_now() : info.created_utc;
+  root["created_utc"] = info.created_utc.empty() ? utc_now_iso8601() : info.created_utc;
   root["source"] = info.source;
   if (info.has_device) {
     Json::Value d(Json::objectValue);
@@ -415,23 +465,8 @@ void write_session_info(const std::filesystem::path& dir, const SessionInfo& inf
   counts["dropped_frames"] = static_cast<Json::UInt64>(c.dropped_frames);
   root["counts"] = counts;
   root["duration_s"] = info.duration_s;
-
-  Json::StreamWriterBuilder writer;
-  writer["indentation"] = "  ";
-  writer["precision"] = 17;
-  std::ofstream out(file);
-  out << Json::writeString(writer, root) << "\n";
-  if (!out) throw SessionFormatError(file + ": cannot write");
-  try {
-    if (info.intrinsics) vision::save_intrinsics((dir / kSessionIntrinsics).string(), *info.intrinsics);
-    std::ofstream cube((dir / kSessionCube).string());
-    cube << Json::writeString(writer, vision::cube_model_to_json(info.model)) << "\n";
-    if (!cube) throw SessionFormatError((dir / kSessionCube).string() + ": cannot write");
-  } catch (const SessionFormatError&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw SessionFormatError(e.what());
-  }
+  if (!info.incomplete.empty()) root["incomplete"] = info.incomplete;
+  replace_file(file, Json::writeString(json_writer(), root) + "\n");
 }
 
 SessionInfo read_session_info(const std::filesystem::path& dir) {
@@ -448,7 +483,7 @@ SessionInfo read_session_info(const std::filesystem::path& dir) {
   if (!root.isObject()) throw SessionFormatError(file + ": expected a JSON object");
   check_keys(root, file, "",
              {"format", "version", "created_utc", "source", "device", "calibration", "tracker",
-              "camera", "cube_model_file", "simulation", "counts", "duration_s"});
+              "camera", "cube_model_file", "simulation", "counts", "duration_s", "incomplete"});
   if (member(root, "format", file, "", Json::stringValue, "\"cubexr-session\"").asString() !=
       "cubexr-session") {
     fail_key(file, "format", "\"cubexr-session\"");
@@ -547,6 +582,9 @@ SessionInfo read_session_info(const std::filesystem::path& dir) {
   }
   if (root.isMember("duration_s")) {
     info.duration_s = member(root, "duration_s", file, "", Json::realValue, "a number (s)").asDouble();
+  }
+  if (root.isMember("incomplete")) {
+    info.incomplete = member(root, "incomplete", file, "", Json::stringValue, "a string (why)").asString();
   }
   return info;
 }

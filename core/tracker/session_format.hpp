@@ -13,6 +13,11 @@
 //   cube.json       the cube model
 //   truth.csv       simulated sessions: the true pose and grip at every IMU sample
 //
+// session.json is written when the recording starts (its "incomplete" key says it has not
+// finished) and replaced whole at its end with the counts, so a recording cut short (a full
+// disk, a crash) still leaves a session a replay reads. The counts are the rows the files hold:
+// a file shorter than its count was cut after the recording (a replay warns).
+//
 // Times are host steady-clock nanoseconds (`host_ns`, exact integers); `t_s` repeats them in
 // seconds for plotting and for `cubexr fuse` (imu.csv has the BROAD column names). Doubles are
 // written with 17 significant digits, so a file read back gives the very same numbers.
@@ -92,10 +97,19 @@ struct SessionInfo {
   std::optional<SessionSimulation> simulation;
   SessionCounts counts;
   double duration_s = 0.0;
+  // Empty for a recording that finished; otherwise why it is not complete (still recording, or
+  // the write error that stopped it): the files hold the events up to there.
+  std::string incomplete;
 };
 
 // session.json (+ camera.yaml, cube.json) into `dir`. Throws SessionFormatError naming the file.
 void write_session_info(const std::filesystem::path& dir, const SessionInfo& info);
+// session.json alone, replacing the previous one whole (written beside it, then renamed): a
+// failed write leaves the previous file. Throws SessionFormatError naming the file and the OS
+// error.
+void write_session_json(const std::filesystem::path& dir, const SessionInfo& info);
+// The current UTC time as ISO 8601 (created_utc).
+std::string utc_now_iso8601();
 // Throws SessionFormatError naming the file, the key and the expectation (unknown keys, wrong
 // types, an unsupported version, a missing file).
 SessionInfo read_session_info(const std::filesystem::path& dir);

@@ -44,6 +44,36 @@ class Redetector {
   cv::Mat image_;
 };
 
+// "DIR/imu.csv: 3000 rows, but session.json has counts.imu 5001: ..." when they differ.
+void compare_with_count(const std::filesystem::path& file, size_t rows, const char* key,
+                        uint64_t counted, std::vector<std::string>& warnings) {
+  if (rows == counted) return;
+  const std::string why = rows < counted
+                              ? "the file is shorter than recorded (cut after the recording?); "
+                                "the replay covers the rows it has"
+                              : "session.json was not rewritten at the end of the recording";
+  warnings.push_back(file.string() + ": " + std::to_string(rows) + " rows, but session.json has counts." +
+                     key + " " + std::to_string(counted) + ": " + why);
+}
+
+// --redetect needs the saved frames: an error naming what is missing.
+void check_redetect_inputs(const std::filesystem::path& dir, const SessionInfo& info) {
+  if (!info.has_frames) {
+    throw SessionFormatError((dir / kSessionJson).string() +
+                             ": the session saved no frames (camera.frames false): --redetect "
+                             "has nothing to measure");
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir / kSessionFrames, ec)) {
+    throw SessionFormatError((dir / kSessionFrames).string() +
+                             ": no such directory (--redetect measures the saved frames, and "
+                             "session.json's camera.frames says they were saved)");
+  }
+  if (!info.intrinsics) {
+    throw SessionFormatError((dir / kSessionJson).string() + ": no camera intrinsics (camera.intrinsics_file)");
+  }
+}
+
 }  // namespace
 
 ReplayResult replay_session(const std::filesystem::path& dir, const ReplayOptions& options,
@@ -69,14 +99,18 @@ ReplayResult replay_session(const std::filesystem::path& dir, const ReplayOption
 
   std::unique_ptr<Redetector> redetector;
   if (options.redetect) {
-    if (!info.has_frames) {
-      throw SessionFormatError((dir / kSessionJson).string() + ": the session saved no frames (camera.frames false)");
-    }
-    if (!info.intrinsics) {
-      throw SessionFormatError((dir / kSessionJson).string() + ": no camera intrinsics (camera.intrinsics_file)");
-    }
+    check_redetect_inputs(dir, info);
     redetector = std::make_unique<Redetector>(dir, info, options.camera);
   }
+  if (!info.incomplete.empty()) {
+    result.warnings.push_back((dir / kSessionJson).string() + ": the recording is incomplete: " +
+                              info.incomplete);
+  }
+  compare_with_count(dir / kSessionImu, imu.size(), "imu", info.counts.imu, result.warnings);
+  compare_with_count(dir / kSessionForce, force.size(), "force", info.counts.force, result.warnings);
+  compare_with_count(dir / kSessionDetections, detections.size(), "detections",
+                     info.counts.detections, result.warnings);
+  compare_with_count(dir / kSessionLink, links.size(), "link", info.counts.link, result.warnings);
 
   TrackerParams params = info.tracker;
   if (!options.fusion_mode.empty()) params.fusion_mode = options.fusion_mode;
@@ -128,6 +162,12 @@ ReplayResult replay_session(const std::filesystem::path& dir, const ReplayOption
   }
   result.imu_samples = imu.size();
   result.stats = core.stats();
+  if (result.frames_missing > 0) {
+    result.warnings.push_back((dir / kSessionFrames).string() + ": " +
+                              std::to_string(result.frames_missing) + " of " +
+                              std::to_string(result.detections) +
+                              " detections have no saved frame (their recorded measurement is used)");
+  }
   return result;
 }
 

@@ -14,6 +14,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/tracker/camera_input.hpp"
 #include "core/tracker/pose_snapshot.hpp"
@@ -40,10 +41,14 @@ struct ReplayResult {
   uint64_t redetected = 0;        // frames measured again (redetect)
   uint64_t frames_missing = 0;    // redetect: detections whose frame was not saved
   TrackerStats stats;             // the fusion thread's counters at the end
+  // What the replay could do but the user should know, each naming the file: a session marked
+  // incomplete, a file with fewer (or more) rows than session.json counts, frames missing.
+  std::vector<std::string> warnings;
 };
 
-// Throws SessionFormatError for a malformed session (naming the file, line or key) and
-// std::invalid_argument for a bad fusion mode.
+// Throws SessionFormatError for a malformed session (naming the file, line or key), a
+// --redetect without frames/ (naming it), and std::invalid_argument for a bad fusion mode. A
+// session shorter than session.json says is replayed as far as it goes, with a warning.
 ReplayResult replay_session(const std::filesystem::path& dir, const ReplayOptions& options,
                             const std::function<void(const PoseSnapshot&)>& on_snapshot);
 

@@ -40,11 +40,12 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-int run(const std::string& args) {
-  const std::string command = std::string(CUBEXR_BINARY) + " " + args;
+int run_shell(const std::string& command) {
   const int status = std::system(command.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
+
+int run(const std::string& args) { return run_shell(std::string(CUBEXR_BINARY) + " " + args); }
 
 // Columns of a poses CSV by name (the replay's output).
 struct PoseRows {
@@ -221,6 +222,147 @@ TEST_F(RecordReplay, SeedModeAndBadArguments) {
             2);
   EXPECT_THAT(slurp(err), testing::HasSubstr("no IMU sample within 1 s"));
   EXPECT_FALSE(fs::exists(nowhere));
+}
+
+// The session's files agree with its session.json: each CSV ends at a complete row and holds
+// as many rows as counted, and frames/ holds the frames times.csv lists.
+void expect_consistent_session(const fs::path& dir, const SessionInfo& info) {
+  for (const char* name : {kSessionImu, kSessionForce, kSessionDetections, kSessionPoses, kSessionLink}) {
+    const std::string text = slurp(dir / name);
+    ASSERT_FALSE(text.empty()) << name;
+    EXPECT_EQ(text.back(), '\n') << name << " ends mid-row";
+  }
+  EXPECT_EQ(read_imu_records(dir / kSessionImu).size(), info.counts.imu);
+  EXPECT_EQ(read_detection_records(dir / kSessionDetections).size(), info.counts.detections);
+  EXPECT_EQ(read_poses(dir / kSessionPoses).rows.size(), info.counts.poses);
+  if (info.has_frames) {
+    EXPECT_EQ(read_poses(dir / kSessionFrames / "times.csv").rows.size(), info.counts.frames);
+  }
+}
+
+std::string copy_session(const fs::path& from, const fs::path& to) {
+  fs::remove_all(to);
+  fs::copy(from, to, fs::copy_options::recursive);
+  return to.string();
+}
+
+TEST_F(RecordReplay, ReplayReportsFilesShorterThanCountedAndMissingFrames) {
+  ASSERT_TRUE(record_ok_);
+  const SessionInfo info = read_session_info(session());
+  const fs::path err = *dir_ / "short.err", out = *dir_ / "short.csv";
+  // imu.csv cut at a line end, detections.csv with its header only: replayed, with warnings.
+  const std::string cut = copy_session(session(), *dir_ / "session_cut");
+  {
+    std::ifstream in(session() / kSessionImu);
+    std::ofstream imu(fs::path(cut) / kSessionImu, std::ios::trunc);
+    std::string line;
+    for (int k = 0; k <= 2000 && std::getline(in, line); ++k) imu << line << "\n";
+  }
+  std::ofstream(fs::path(cut) / kSessionDetections, std::ios::trunc) << detections_csv_header() << "\n";
+  EXPECT_EQ(run("replay --session " + cut + " --output " + out.string() + " 2> " + err.string()), 0);
+  const std::string warnings = slurp(err);
+  EXPECT_THAT(warnings, testing::HasSubstr("imu.csv: 2000 rows"));
+  EXPECT_THAT(warnings, testing::HasSubstr("counts.imu " + std::to_string(info.counts.imu)));
+  EXPECT_THAT(warnings, testing::HasSubstr("detections.csv: 0 rows"));
+  EXPECT_THAT(warnings, testing::HasSubstr("counts.detections " + std::to_string(info.counts.detections)));
+  EXPECT_EQ(read_poses(out).rows.size(), 2000u);
+  // --redetect without frames/: an error naming it, no output left behind.
+  const std::string no_frames = copy_session(session(), *dir_ / "session_no_frames");
+  fs::remove_all(fs::path(no_frames) / kSessionFrames);
+  EXPECT_EQ(run("replay --redetect --session " + no_frames + " --output " + out.string() + " 2> " + err.string()), 4);
+  EXPECT_THAT(slurp(err), testing::HasSubstr(no_frames + "/frames: no such directory"));
+  EXPECT_FALSE(fs::exists(out));
+  // Frames missing from frames/: their recorded detections are used, and the replay says so.
+  const std::string some_frames = copy_session(session(), *dir_ / "session_some_frames");
+  size_t removed = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(some_frames) / kSessionFrames)) {
+    if (entry.path().extension() == ".png" && removed < 5 && fs::remove(entry.path())) ++removed;
+  }
+  EXPECT_EQ(run("replay --redetect --session " + some_frames + " --output " + out.string() + " 2> " + err.string()), 0);
+  EXPECT_THAT(slurp(err), testing::HasSubstr("have no saved frame"));
+  for (const std::string& d : {cut, no_frames, some_frames}) fs::remove_all(d);
+}
+
+TEST_F(RecordReplay, RecordNamesAFileGivenAsItsOutput) {
+  const fs::path file = *dir_ / "a_file.txt", err = *dir_ / "file.err";
+  std::ofstream(file) << "not a directory\n";
+  EXPECT_EQ(run("record --simulate rest --seconds 1 --out " + file.string() + " 2> " + err.string()), 4);
+  EXPECT_THAT(slurp(err), testing::HasSubstr(file.string() + ": is a file"));
+  EXPECT_EQ(slurp(file), "not a directory\n");
+  fs::remove(file);
+}
+
+// A write error during the recording (here each file limited to a few hundred KB, RLIMIT_FSIZE,
+// which any user may set): the recording stops at once, says which file and why, and leaves a
+// session the replay reads.
+TEST_F(RecordReplay, RecordStopsAtAWriteErrorAndLeavesAReadableSession) {
+  const fs::path out = *dir_ / "limited", err = *dir_ / "limited.err";
+  fs::remove_all(out);
+  // `ulimit -f` counts blocks of 512 (dash) or 1024 bytes (bash): 200 or 400 KB. SIGXFSZ ignored,
+  // so the write fails with EFBIG instead of killing the process.
+  const int rc = run_shell("trap '' XFSZ; ulimit -f 400; exec '" + std::string(CUBEXR_BINARY) +
+                           "' record --simulate slow --no-camera --seconds 20 --out " + out.string() +
+                           " > /dev/null 2> " + err.string());
+  const std::string messages = slurp(err);
+  EXPECT_EQ(rc, 4) << messages;
+  EXPECT_THAT(messages, testing::HasSubstr(".csv: cannot write: File too large"));
+  EXPECT_THAT(messages, testing::HasSubstr("cubexr replay reads it"));
+  const SessionInfo info = read_session_info(out);
+  EXPECT_THAT(info.incomplete, testing::HasSubstr("File too large"));
+  expect_consistent_session(out, info);
+  // It stopped at the error, not at --seconds 20: the samples it received (written or lost)
+  // are far fewer than 20 s of them.
+  EXPECT_LT(info.counts.imu + info.counts.dropped_imu, 10'000u);
+  EXPECT_GT(info.counts.imu, 0u);
+  const fs::path poses = *dir_ / "limited.csv", replay_err = *dir_ / "limited_replay.err";
+  EXPECT_EQ(run("replay --session " + out.string() + " --output " + poses.string() + " 2> " + replay_err.string()), 0);
+  EXPECT_EQ(read_poses(poses).rows.size(), info.counts.imu);
+  EXPECT_THAT(slurp(replay_err), testing::Not(testing::HasSubstr("rows, but session.json has")));
+  fs::remove_all(out);
+}
+
+// The fixture's camera intrinsics (a small camera: a sanitizer build still renders frames).
+std::string record_intrinsics() {
+  const std::string args = CUBEXR_RECORD_ARGS;
+  const std::string option = "--intrinsics ";
+  const size_t at = args.find(option) + option.size();
+  return args.substr(at, args.find(' ', at) - at);
+}
+
+// A full disk (a 2 MB tmpfs): needs a mount, so root or an unprivileged user namespace; skipped
+// where neither is allowed. The frames fill it: no libpng noise, the OS's reason, and a session
+// whose frames, CSVs and session.json agree.
+TEST_F(RecordReplay, RecordOnAFullDiskStopsAndLeavesAReadableSession) {
+  const fs::path mount = *dir_ / "tmpfs", copy = *dir_ / "full_disk", err = *dir_ / "full_disk.err",
+                 rc_file = *dir_ / "full_disk.rc";
+  fs::remove_all(copy);
+  fs::create_directories(mount);
+  if (run_shell("unshare -rm sh -c 'mount -t tmpfs -o size=64k tmpfs " + mount.string() + "' 2> /dev/null") != 0) {
+    GTEST_SKIP() << "cannot mount a tmpfs here (needs root or unprivileged user namespaces)";
+  }
+  const std::string script = "mount -t tmpfs -o size=2m tmpfs " + mount.string() + " && { '" +
+                             std::string(CUBEXR_BINARY) + "' record --simulate slow --seconds 10 " +
+                             "--intrinsics " + record_intrinsics() + " --out " + (mount / "s").string() +
+                             " > /dev/null 2> " + err.string() + "; echo \\$? > " + rc_file.string() +
+                             "; cp -a " + (mount / "s").string() + " " + copy.string() + "; }";
+  ASSERT_EQ(run_shell("unshare -rm sh -c \"" + script + "\""), 0);
+  const std::string messages = slurp(err);
+  EXPECT_EQ(slurp(rc_file), "4\n") << messages;
+  EXPECT_THAT(messages, testing::HasSubstr(": cannot write: No space left on device"));
+  EXPECT_THAT(messages, testing::Not(testing::HasSubstr("libpng")));
+  const SessionInfo info = read_session_info(copy);
+  EXPECT_THAT(info.incomplete, testing::HasSubstr("No space left on device"));
+  EXPECT_TRUE(info.has_device);
+  expect_consistent_session(copy, info);
+  EXPECT_GT(info.counts.imu, 0u);
+  const fs::path poses = *dir_ / "full_disk.csv", replay_err = *dir_ / "full_disk_replay.err";
+  EXPECT_EQ(run("replay --redetect --session " + copy.string() + " --output " + poses.string() + " 2> " +
+                replay_err.string()),
+            0)
+      << slurp(replay_err);
+  EXPECT_EQ(read_poses(poses).rows.size(), info.counts.imu);
+  EXPECT_THAT(slurp(replay_err), testing::Not(testing::HasSubstr("rows, but session.json has")));
+  fs::remove_all(copy);
 }
 
 }  // namespace

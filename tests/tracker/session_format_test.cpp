@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <random>
 #include <string>
@@ -210,6 +211,7 @@ TEST_F(SessionFormat, SessionJsonRoundTripsTheConfigurationSnapshot) {
   info.counts.imu = 6000;
   info.counts.dropped_frames = 2;
   info.duration_s = 6.0;
+  info.incomplete = "stopped by a write error: imu.csv: cannot write: No space left on device";
   write_session_info(dir_, info);
 
   const SessionInfo read = read_session_info(dir_);
@@ -233,6 +235,26 @@ TEST_F(SessionFormat, SessionJsonRoundTripsTheConfigurationSnapshot) {
   EXPECT_EQ(read.counts.imu, 6000u);
   EXPECT_EQ(read.counts.dropped_frames, 2u);
   EXPECT_EQ(read.model.edge_m, info.model.edge_m);
+  EXPECT_EQ(read.incomplete, info.incomplete);
+}
+
+TEST_F(SessionFormat, SessionJsonThatCannotBeWrittenLeavesThePreviousOne) {
+  SessionInfo info;
+  info.counts.imu = 10;
+  write_session_info(dir_, info);
+  const std::string previous = [&] {
+    std::ifstream in(dir_ / "session.json");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  // The rewrite goes beside it first: there, a full device.
+  fs::create_symlink("/dev/full", dir_ / "session.json.partial");
+  info.counts.imu = 20;
+  EXPECT_THAT(error_of([&] { write_session_json(dir_, info); }),
+              HasSubstr("session.json: cannot write: No space left on device"));
+  EXPECT_EQ(read_session_info(dir_).counts.imu, 10u);
+  std::ifstream in(dir_ / "session.json");
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), previous);
+  EXPECT_FALSE(fs::exists(fs::symlink_status(dir_ / "session.json.partial")));
 }
 
 TEST_F(SessionFormat, BadSessionJsonNamesTheKey) {

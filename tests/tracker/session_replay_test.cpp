@@ -5,13 +5,20 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
+#include <mutex>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
+#include <thread>
 
 #include "core/tracker/session_recorder.hpp"
 #include "core/tracker/session_replay.hpp"
+#include "tests/support/text_file.hpp"
 #include "tests/tracker/tracker_test_support.hpp"
 
 namespace cubexr::tracker::test {
@@ -25,39 +32,47 @@ fs::path temp_dir(const char* name) {
   return dir;
 }
 
-// Records the tracker test's scenario: still, moving and visible, occluded 1 s, visible again.
-SessionInfo record_scenario(const fs::path& dir, std::vector<PoseSnapshot>& live) {
+SessionInfo scenario_info() {
   SessionInfo info;
   info.source = "simulation";
   info.model = scenario_model();
   info.has_camera = true;
   info.camera_source = "injected";
-  SessionRecorder recorder(dir, info);
-  {
-    auto imu = std::make_unique<InjectedSampleSource>();
-    InjectedSampleSource* imu_ptr = imu.get();
-    protocol::DeviceInfo device;
-    device.known = true;
-    device.id = "02cbe00000aa";
-    device.hello.supply_mv = 3300;
-    device.hello.divider_ohm = 10000;
-    imu->set_device_info(device);
-    auto camera = std::make_unique<InjectedCameraInput>();
-    InjectedCameraInput* camera_ptr = camera.get();
-    TrackerSetup setup;
-    setup.model = scenario_model();
-    setup.camera = std::move(camera);
-    setup.calibration = imu::ImuCalibration{};  // not this machine's file
-    setup.tap = &recorder;
-    Tracker tracker(std::move(imu), std::move(setup));
-    tracker.start();
-    LockStep drive(tracker, *imu_ptr, camera_ptr);
-    const auto sample = [&](double) { live.push_back(tracker.latest()); };
-    drive.run(3.0 - 1e-6, true, sample);
-    drive.run(4.0 - 1e-6, false, sample);
-    drive.run(5.0, true, sample);
-    tracker.stop();
-  }
+  return info;
+}
+
+// Runs the tracker test's scenario into `recorder`: still, moving and visible, occluded 1 s,
+// visible again. `on_frame` after each camera frame.
+void drive_scenario(SessionRecorder& recorder, const std::function<void(const Tracker&)>& on_frame) {
+  auto imu = std::make_unique<InjectedSampleSource>();
+  InjectedSampleSource* imu_ptr = imu.get();
+  protocol::DeviceInfo device;
+  device.known = true;
+  device.id = "02cbe00000aa";
+  device.hello.supply_mv = 3300;
+  device.hello.divider_ohm = 10000;
+  imu->set_device_info(device);
+  auto camera = std::make_unique<InjectedCameraInput>();
+  InjectedCameraInput* camera_ptr = camera.get();
+  TrackerSetup setup;
+  setup.model = scenario_model();
+  setup.camera = std::move(camera);
+  setup.calibration = imu::ImuCalibration{};  // not this machine's file
+  setup.tap = &recorder;
+  Tracker tracker(std::move(imu), std::move(setup));
+  tracker.start();
+  LockStep drive(tracker, *imu_ptr, camera_ptr);
+  const auto frame = [&](double) { on_frame(tracker); };
+  drive.run(3.0 - 1e-6, true, frame);
+  drive.run(4.0 - 1e-6, false, frame);
+  drive.run(5.0, true, frame);
+  tracker.stop();
+}
+
+// Records the scenario; `live`: the live tracker's snapshot after each frame.
+SessionInfo record_scenario(const fs::path& dir, std::vector<PoseSnapshot>& live) {
+  SessionRecorder recorder(dir, scenario_info());
+  drive_scenario(recorder, [&](const Tracker& tracker) { live.push_back(tracker.latest()); });
   return recorder.finish();
 }
 
@@ -231,6 +246,211 @@ TEST(SessionRecorder, RefusesADirectoryThatHoldsFiles) {
   std::ofstream(dir / "something.txt") << "x";
   EXPECT_THROW(SessionRecorder(dir, SessionInfo{}), SessionFormatError);
   fs::remove_all(dir);
+}
+
+TEST(SessionRecorder, NamesAFileGivenAsTheDirectory) {
+  const fs::path file = temp_dir("a_file");
+  std::ofstream(file) << "x";
+  try {
+    SessionRecorder recorder(file, SessionInfo{});
+    ADD_FAILURE() << "no error";
+  } catch (const SessionFormatError& e) {
+    EXPECT_THAT(e.what(), testing::HasSubstr(file.string() + ": is a file"));
+  }
+  fs::remove(file);
+}
+
+using cubexr::test::read_text;
+
+size_t data_lines(const fs::path& p) {
+  const std::string text = read_text(p);
+  const size_t lines = static_cast<size_t>(std::count(text.begin(), text.end(), '\n'));
+  return lines > 0 ? lines - 1 : 0;  // the header
+}
+
+// The operating system's files until `budget` bytes are written in all; then a write fails as on
+// a full disk: the part that fits is written (mid-row), and every later write fails.
+class FullDisk final : public RecordingStorage {
+ public:
+  explicit FullDisk(uint64_t budget) : budget_(budget) {}
+  std::unique_ptr<RecordingFile> create(const fs::path& path) override {
+    return std::make_unique<File>(*this, os_recording_storage()->create(path));
+  }
+  // Appends tried after the first failure (the recorder should stop at it).
+  uint64_t appends_after_failure() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return appends_after_failure_;
+  }
+
+ private:
+  class File final : public RecordingFile {
+   public:
+    File(FullDisk& disk, std::unique_ptr<RecordingFile> real) : disk_(disk), real_(std::move(real)) {}
+    std::optional<std::string> append(std::string_view bytes) override { return disk_.append(*real_, bytes); }
+    std::optional<std::string> truncate(uint64_t size) override { return real_->truncate(size); }
+    std::optional<std::string> close() override { return real_->close(); }
+
+   private:
+    FullDisk& disk_;
+    std::unique_ptr<RecordingFile> real_;
+  };
+
+  std::optional<std::string> append(RecordingFile& real, std::string_view bytes) {
+    std::lock_guard<std::mutex> lock(mutex_);  // the writer and the frame thread
+    if (full_) {
+      ++appends_after_failure_;
+      return "No space left on device";
+    }
+    if (bytes.size() <= budget_) {
+      budget_ -= bytes.size();
+      return real.append(bytes);
+    }
+    (void)real.append(bytes.substr(0, static_cast<size_t>(budget_)));
+    budget_ = 0;
+    full_ = true;
+    return "No space left on device";
+  }
+
+  mutable std::mutex mutex_;
+  uint64_t budget_;
+  bool full_ = false;
+  uint64_t appends_after_failure_ = 0;
+};
+
+// A small grey image that PNG cannot compress (a frame of ~5 KB).
+cv::Mat noise_image(uint64_t seed) {
+  cv::Mat image(60, 80, CV_8UC1);
+  cv::RNG rng(seed);
+  rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+  return image;
+}
+
+TEST(SessionRecorder, StopsAtTheFirstWriteErrorAndLeavesASessionTheReplayReads) {
+  const fs::path dir = temp_dir("full_disk");
+  auto disk = std::make_shared<FullDisk>(400 * 1024);  // the whole scenario needs ~2 MB
+  SessionRecorder::Params params;
+  params.storage = disk;
+  SessionRecorder recorder(dir, scenario_info(), params);
+  recorder.enable_frames();
+  uint64_t frames_added = 0;
+  drive_scenario(recorder, [&](const Tracker&) {
+    vision::Frame frame;
+    frame.image = noise_image(frames_added);
+    frame.index = frames_added++;
+    frame.t_host_ns = kBaseNs + static_cast<int64_t>(frame.index) * 33'333'333;
+    recorder.add_frame(frame);
+  });
+  // Said while the recorder runs (its writer thread writes as the data comes; wait for it).
+  std::optional<std::string> error;
+  for (int k = 0; k < 3000 && !error; ++k) {
+    error = recorder.write_error();
+    if (!error) std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_TRUE(error.has_value()) << "no write error reported while recording";
+  EXPECT_THAT(*error, testing::HasSubstr(dir.string()));
+  EXPECT_THAT(*error, testing::HasSubstr(": cannot write: No space left on device"));
+  try {
+    recorder.finish();
+    ADD_FAILURE() << "finish() did not report the write error";
+  } catch (const SessionFormatError& e) {
+    EXPECT_THAT(e.what(), testing::HasSubstr(*error));
+  }
+  EXPECT_EQ(disk->appends_after_failure(), 0u) << "the recorder wrote on after the first error";
+  EXPECT_FALSE(fs::exists(dir / ".space-reserve"));
+
+  // Every CSV ends at a complete row, and session.json counts the rows the files hold.
+  for (const char* name : {kSessionImu, kSessionForce, kSessionDetections, kSessionPoses, kSessionLink}) {
+    const std::string text = read_text(dir / name);
+    ASSERT_FALSE(text.empty()) << name;
+    EXPECT_EQ(text.back(), '\n') << name << " ends mid-row";
+  }
+  const std::string times = read_text(dir / kSessionFrames / "times.csv");
+  ASSERT_FALSE(times.empty());
+  EXPECT_EQ(times.back(), '\n');
+  const SessionInfo info = read_session_info(dir);
+  EXPECT_THAT(info.incomplete, testing::HasSubstr("No space left on device"));
+  EXPECT_TRUE(info.has_device);  // the rewritten session.json, not the first one
+  EXPECT_GT(info.counts.imu, 0u);
+  EXPECT_LT(info.counts.imu, 5001u);
+  EXPECT_EQ(info.counts.imu + info.counts.dropped_imu, 5001u);  // written, or counted as lost
+  EXPECT_EQ(read_imu_records(dir / kSessionImu).size(), info.counts.imu);
+  EXPECT_EQ(read_force_records(dir / kSessionForce).size(), info.counts.force);
+  EXPECT_EQ(read_detection_records(dir / kSessionDetections).size(), info.counts.detections);
+  EXPECT_EQ(read_link_records(dir / kSessionLink).size(), info.counts.link);
+  EXPECT_EQ(data_lines(dir / kSessionPoses), info.counts.poses);
+  EXPECT_EQ(info.counts.frames + info.counts.dropped_frames, frames_added);
+  EXPECT_EQ(data_lines(dir / kSessionFrames / "times.csv"), info.counts.frames);
+  size_t pngs = 0;
+  for (const auto& entry : fs::directory_iterator(dir / kSessionFrames)) {
+    if (entry.path().extension() != ".png") continue;
+    ++pngs;
+    EXPECT_FALSE(cv::imread(entry.path().string(), cv::IMREAD_UNCHANGED).empty()) << entry.path();
+  }
+  EXPECT_EQ(pngs, info.counts.frames);  // no cut image left behind
+  EXPECT_GT(recorder.progress().dropped, 0u);
+
+  // The replay reads it to where it stops, warning only that it is incomplete.
+  ReplayResult result;
+  replay_to_text(dir, {}, &result);
+  EXPECT_EQ(result.snapshots, info.counts.imu);
+  EXPECT_THAT(result.warnings, testing::ElementsAre(testing::HasSubstr("No space left on device")));
+  fs::remove_all(dir);
+}
+
+TEST(SessionRecorder, ThatCannotStartSaysWhyAndLeavesNothing) {
+  const fs::path dir = temp_dir("no_room");
+  SessionRecorder::Params params;
+  params.storage = std::make_shared<FullDisk>(300);  // not even the CSV headers fit
+  try {
+    SessionRecorder recorder(dir, scenario_info(), params);
+    ADD_FAILURE() << "no error";
+  } catch (const SessionFormatError& e) {
+    EXPECT_THAT(e.what(), testing::HasSubstr(".csv: cannot write: No space left on device"));
+  }
+  EXPECT_FALSE(fs::exists(dir));
+}
+
+TEST_F(SessionReplay, WarnsOfFilesShorterThanSessionJsonCounts) {
+  const fs::path copy = temp_dir("cut");
+  fs::copy(*dir_, copy, fs::copy_options::recursive);
+  // imu.csv cut at a line end after 3000 rows; detections.csv left with its header only.
+  {
+    std::ifstream in(*dir_ / kSessionImu);
+    std::ofstream out(copy / kSessionImu, std::ios::trunc);
+    std::string line;
+    for (int k = 0; k <= 3000 && std::getline(in, line); ++k) out << line << "\n";
+  }
+  std::ofstream(copy / kSessionDetections, std::ios::trunc) << detections_csv_header() << "\n";
+  ReplayResult result;
+  replay_to_text(copy, {}, &result);
+  EXPECT_EQ(result.snapshots, 3000u);
+  EXPECT_THAT(result.warnings,
+              testing::UnorderedElementsAre(
+                  testing::AllOf(testing::HasSubstr((copy / kSessionImu).string() + ": 3000 rows"),
+                                 testing::HasSubstr("counts.imu 5001")),
+                  testing::AllOf(testing::HasSubstr((copy / kSessionDetections).string() + ": 0 rows"),
+                                 testing::HasSubstr("counts.detections 151"))));
+  // The recorded session itself: no warning.
+  replay_to_text(*dir_, {}, &result);
+  EXPECT_THAT(result.warnings, testing::IsEmpty());
+  fs::remove_all(copy);
+}
+
+TEST_F(SessionReplay, RedetectWithoutTheFramesFolderNamesIt) {
+  const fs::path copy = temp_dir("no_frames");
+  fs::copy(*dir_, copy, fs::copy_options::recursive);
+  SessionInfo info = read_session_info(copy);
+  info.has_frames = true;  // session.json says frames were saved; frames/ is gone
+  write_session_json(copy, info);
+  ReplayOptions redetect;
+  redetect.redetect = true;
+  try {
+    replay_session(copy, redetect, {});
+    ADD_FAILURE() << "no error";
+  } catch (const SessionFormatError& e) {
+    EXPECT_THAT(e.what(), testing::HasSubstr((copy / kSessionFrames).string() + ": no such directory"));
+  }
+  fs::remove_all(copy);
 }
 
 }  // namespace
