@@ -107,19 +107,6 @@ constexpr XrSpaceLocationFlags kOrientationFlags =
 constexpr XrSpaceLocationFlags kPositionFlags =
     XR_SPACE_LOCATION_POSITION_VALID_BIT | XR_SPACE_LOCATION_POSITION_TRACKED_BIT;
 
-// The flags of the cube's pose in S (PoseSnapshot's, section "Flags"); without the world's
-// placement in the camera frame nothing is known in S.
-XrSpaceLocationFlags cube_flags(const tracker::PoseSnapshot& s) {
-  if (!cube_present(s) || !s.world_aligned || !s.heading_from_camera) return 0;
-  XrSpaceLocationFlags flags = XR_SPACE_LOCATION_ORIENTATION_VALID_BIT;
-  if (s.orientation_tracked) flags |= XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT;
-  if (s.position_valid) {
-    flags |= XR_SPACE_LOCATION_POSITION_VALID_BIT;
-    if (s.position_tracked) flags |= XR_SPACE_LOCATION_POSITION_TRACKED_BIT;
-  }
-  return flags;
-}
-
 // Flags of a composed pose: valid and tracked only where both parts are.
 XrSpaceLocationFlags compose_flags(XrSpaceLocationFlags a, XrSpaceLocationFlags b) {
   XrSpaceLocationFlags out = a & b & kOrientationFlags;
@@ -131,6 +118,44 @@ XrSpaceLocationFlags compose_flags(XrSpaceLocationFlags a, XrSpaceLocationFlags 
 }
 
 }  // namespace
+
+Eigen::Matrix3d R_S_W_without_camera() {
+  Eigen::Matrix3d R;  // columns: W's x, y, z in S
+  R.col(0) = Eigen::Vector3d::UnitX();
+  R.col(1) = -Eigen::Vector3d::UnitZ();
+  R.col(2) = Eigen::Vector3d::UnitY();
+  return R;
+}
+
+XrSpaceLocationFlags CubeHooks::cube_flags(const tracker::PoseSnapshot& s) const {
+  if (!cube_present(s)) return 0;
+  XrSpaceLocationFlags flags = XR_SPACE_LOCATION_ORIENTATION_VALID_BIT;
+  if (s.orientation_tracked) flags |= XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT;
+  if (!params_.camera) {
+    // The configured place: valid (an application can draw the cube there), never tracked.
+    return flags | XR_SPACE_LOCATION_POSITION_VALID_BIT;
+  }
+  // With a camera nothing is known in S before the world's placement in the camera frame.
+  if (!s.world_aligned || !s.heading_from_camera) return 0;
+  if (s.position_valid) {
+    flags |= XR_SPACE_LOCATION_POSITION_VALID_BIT;
+    if (s.position_tracked) flags |= XR_SPACE_LOCATION_POSITION_TRACKED_BIT;
+  }
+  return flags;
+}
+
+Eigen::Matrix3d CubeHooks::R_S_W(const tracker::PoseSnapshot& s) const {
+  if (!params_.camera) return R_S_W_without_camera();
+  return params_.T_S_C.rotation() * s.T_C_W().rotation();
+}
+
+Eigen::Isometry3d CubeHooks::T_S_B(const tracker::PoseSnapshot& s) const {
+  if (params_.camera) return params_.T_S_C * s.T_C_W() * s.T_W_B();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R_S_W_without_camera() * s.q_W_B_quat().normalized().toRotationMatrix();
+  T.translation() = params_.p_S_without_camera;
+  return T;
+}
 
 CubeHooks::CubeHooks(CubeHooksParams params, std::shared_ptr<const CubeSource> source)
     : params_(std::move(params)), source_(std::move(source)) {}
@@ -449,7 +474,7 @@ bool CubeHooks::locate_in_registration_space(const CubeSpace& space, int64_t t_n
                                              tracker::PoseSnapshot& snapshot) const {
   snapshot = source_->predict(t_ns);
   if (cube_flags(snapshot) == 0) return false;
-  T_S_X = params_.T_S_C * snapshot.T_C_W() * snapshot.T_W_B() * space.T_B_X;
+  T_S_X = T_S_B(snapshot) * space.T_B_X;
   return true;
 }
 
@@ -495,13 +520,13 @@ void CubeHooks::after_locate_space(XrSpace space, XrSpace base_space, XrTime tim
     if (velocity != nullptr && (location.locationFlags & XR_SPACE_LOCATION_ORIENTATION_VALID_BIT)) {
       // The point X moves with the body: v = v_W_B + ω_W × (R_W_B p_B_X); both into X (the
       // runtime's reference spaces are taken as fixed in S).
-      const Eigen::Matrix3d R_X_W =
-          T_X_S.rotation() * params_.T_S_C.rotation() * snapshot.T_C_W().rotation();
+      const Eigen::Matrix3d R_X_W = T_X_S.rotation() * R_S_W(snapshot);
       const Eigen::Matrix3d R_W_B = snapshot.q_W_B_quat().toRotationMatrix();
       const Eigen::Vector3d w_W = R_W_B * snapshot.w_B_vec();
       velocity->angularVelocity = to_vector(R_X_W * w_W);
       velocity->velocityFlags |= XR_SPACE_VELOCITY_ANGULAR_VALID_BIT;
-      if (location.locationFlags & XR_SPACE_LOCATION_POSITION_VALID_BIT) {
+      // Without a camera the position is a fixed place, not a measurement: no velocity.
+      if (params_.camera && (location.locationFlags & XR_SPACE_LOCATION_POSITION_VALID_BIT)) {
         const Eigen::Vector3d v_W =
             snapshot.v_W_B_vec() + w_W.cross(R_W_B * a->T_B_X.translation());
         velocity->linearVelocity = to_vector(R_X_W * v_W);

@@ -9,7 +9,8 @@
 // one atomic store; the frame path (sync, action states, locate) reads it without a lock and
 // allocates nothing. Spaces: T_X_cube = T_X_S · T_S_C · T_C_W · T_W_B · poseInActionSpace, where
 // S is the registration space (STAGE by default; the layer creates one per session below the
-// application) and T_X_S comes from the runtime (xrLocateSpace of S in X).
+// application) and T_X_S comes from the runtime (xrLocateSpace of S in X). Without a camera
+// T_S_W · T_W_B is the IMU's orientation at a configured place (CubeHooksParams::camera).
 //
 // When the cube is not present (cube_source.hpp): actions bound through the cube's own profile
 // are inactive; actions bound through an emulated profile keep the runtime's answer (the real
@@ -28,6 +29,7 @@
 #include "driver/cube_profile.hpp"
 #include "driver/cube_source.hpp"
 #include "driver/handle_map.hpp"
+#include "driver/layer_config.hpp"
 #include "driver/layer_hooks.hpp"
 
 namespace cubexr::driver {
@@ -40,10 +42,22 @@ struct CubeHooksParams {
   // The reference space the camera is registered in, and the camera's pose in it.
   XrReferenceSpaceType registration_space = XR_REFERENCE_SPACE_TYPE_STAGE;
   Eigen::Isometry3d T_S_C = Eigen::Isometry3d::Identity();
+  // A camera is configured. Without one the tracker's world W is the IMU's alone (gravity-
+  // aligned, its heading the cube's at the start: TrackerCore::snapshot), placed in S by
+  // R_S_W_without_camera(), and the cube sits at p_S_without_camera: orientation valid and
+  // tracked while the IMU streams, position valid, never tracked (a fixed, inferred position,
+  // as OpenXR allows for XR_SPACE_LOCATION_POSITION_VALID_BIT without _TRACKED_BIT).
+  bool camera = true;
+  Eigen::Vector3d p_S_without_camera = default_p_S_without_camera();
   // The per-sensor inputs (/input/fsr_N/value) are the sensor's force over this (the grip's
   // full scale, force::GripForceParams).
   double force_full_scale_n = 20.0;
 };
+
+// Without a camera, W in S: W's up (+z) is S's up (+y), W's +y is S's forward (-z), W's +x is
+// S's +x. A cube that starts level with its +z face up, +y face away from the user and +x face
+// to the right is reported with B's axes so: x along S's x, +y forward (-z), +z up (+y).
+Eigen::Matrix3d R_S_W_without_camera();
 
 class CubeHooks final : public LayerHooks {
  public:
@@ -99,6 +113,13 @@ class CubeHooks final : public LayerHooks {
   const Slot* answering_slot(XrSession session, const XrActionStateGetInfo& info,
                              XrResult result) const;
   bool subaction_matches(XrPath subaction) const;
+  // The flags of the cube's pose in S (PoseSnapshot's, section "Flags").
+  XrSpaceLocationFlags cube_flags(const tracker::PoseSnapshot& s) const;
+  // W's rotation into S: through the camera (T_S_C T_C_W), or R_S_W_without_camera().
+  Eigen::Matrix3d R_S_W(const tracker::PoseSnapshot& s) const;
+  // The cube's body in S: T_S_C T_C_W T_W_B, or without a camera its orientation at
+  // p_S_without_camera.
+  Eigen::Isometry3d T_S_B(const tracker::PoseSnapshot& s) const;
   // The cube's body in S at host time t_ns; false when not known.
   bool locate_in_registration_space(const CubeSpace& space, int64_t t_ns, Eigen::Isometry3d& T_S_X,
                                     tracker::PoseSnapshot& snapshot) const;

@@ -35,8 +35,12 @@ Activation resolve_activation() noexcept {
           "no configuration: none of CUBEXR_CONFIG, XDG_CONFIG_HOME, HOME is set";
       return activation;
     }
+    // Anything at the path (a directory, a dangling or looping link) is the configuration the
+    // user meant: reading it reports what it is, as a configuration error (hooks_factory.hpp).
     std::error_code error;
-    activation.config_found = std::filesystem::is_regular_file(activation.config_path, error);
+    activation.config_found =
+        std::filesystem::symlink_status(activation.config_path, error).type() !=
+        std::filesystem::file_type::not_found;
     if (!activation.config_found) {
       activation.pass_through_reason = "no configuration at '" + activation.config_path + "'";
       return activation;

@@ -12,7 +12,7 @@ namespace cubexr::driver {
 
 struct Activation {
   std::string config_path;  // where the configuration was looked for (empty: nowhere to look)
-  bool config_found = false;
+  bool config_found = false;  // something is at config_path (whether it reads is not known)
   // Why the layer passes everything through; empty when it is active.
   std::string pass_through_reason;
 

@@ -5,12 +5,14 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <system_error>
 
@@ -318,12 +320,91 @@ fw::Endpoint read_numeric_endpoint(const Reader& reader, const Json::Value& v,
   return *endpoint;
 }
 
+bool is_hex_digit(char c) { return std::isxdigit(static_cast<unsigned char>(c)) != 0; }
+
+// A host name as DNS allows it: dot-separated labels of letters, digits and '-' (not at either
+// end), 1 to 63 characters each, 253 in all.
+bool is_host_name(const std::string& host) {
+  if (host.empty() || host.size() > 253) return false;
+  size_t start = 0;
+  while (start <= host.size()) {
+    const size_t end = std::min(host.find('.', start), host.size());
+    const std::string label = host.substr(start, end - start);
+    if (label.empty() || label.size() > 63 || label.front() == '-' || label.back() == '-') {
+      return false;
+    }
+    for (const char c : label) {
+      if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '-') return false;
+    }
+    start = end + 1;
+  }
+  return true;
+}
+
+// Hex-only text (an optional "0x", hex digits, ':' or '-') is what protocol::parse_device_id
+// reads as an id: it needs the 12 hex digits of the cube's MAC. nullopt for other text.
+std::optional<std::string> device_id_problem(const std::string& text) {
+  const bool prefixed = text.size() > 2 && text[0] == '0' && (text[1] == 'x' || text[1] == 'X');
+  const std::string digits = prefixed ? text.substr(2) : text;
+  const bool id_like = std::all_of(digits.begin(), digits.end(), [](char c) {
+    return is_hex_digit(c) || c == ':' || c == '-';
+  });
+  if (!id_like) return std::nullopt;
+  const auto count = std::count_if(digits.begin(), digits.end(), is_hex_digit);
+  if (count == 12) return std::string();
+  return "hex-only text is a device id, which has 12 hex digits; this has " +
+         std::to_string(count);
+}
+
+// "host[:port]": a port in 1..65535, a well-formed IPv4 address or host name (not looked up).
+std::string endpoint_problem(const std::string& text) {
+  const size_t colon = text.rfind(':');
+  const std::string host = text.substr(0, colon);
+  if (colon != std::string::npos) {
+    const std::string port = text.substr(colon + 1);
+    const bool digits_only = !port.empty() && port.size() <= 5 &&
+                             std::all_of(port.begin(), port.end(), [](char c) {
+                               return std::isdigit(static_cast<unsigned char>(c)) != 0;
+                             });
+    if (!digits_only || std::stoi(port) < 1 || std::stoi(port) > 65535) {
+      return "the port '" + port + "' is not a number in 1..65535";
+    }
+  }
+  const bool numeric = std::all_of(host.begin(), host.end(), [](char c) {
+    return std::isdigit(static_cast<unsigned char>(c)) != 0 || c == '.';
+  });
+  if (numeric) {
+    in_addr address{};
+    if (inet_pton(AF_INET, host.c_str(), &address) == 1) return {};
+    return "'" + host + "' is not an IPv4 address";
+  }
+  if (!is_host_name(host)) return "'" + host + "' is not a host name";
+  return {};
+}
+
+// What is wrong with device.id as the tracker's DeviceClient will read it (an id, else an
+// endpoint resolved when the tracker starts); "" when nothing is. Checked here, without a
+// look-up (it would block the application's xrCreateInstance on DNS), so that the message
+// names the file and the key.
+std::string device_selector_problem(const std::string& text) {
+  if (text.empty()) return {};
+  if (const std::optional<std::string> id = device_id_problem(text)) return *id;
+  return endpoint_problem(text);
+}
+
 void read_device(const Object& root, LayerConfig& config) {
   const Object device(root.reader(), root.find("device"), "device", {"id", "discovery"},
                       "id, discovery");
-  device.read_string("id", config.device.device,
-                     "a device id such as \"a4cf12f0e1d2\", an endpoint \"host[:port]\", or \"\" "
-                     "for the first device found");
+  const char* const id_expected =
+      "a device id of 12 hex digits such as \"a4cf12f0e1d2\" (':' or '-' between them "
+      "allowed), an endpoint \"host[:port]\" (an IPv4 address or a host name, a port in "
+      "1..65535), or \"\" for the first device found";
+  device.read_string("id", config.device.device, id_expected);
+  if (const std::string problem = device_selector_problem(config.device.device);
+      device.find("id") != nullptr && !problem.empty()) {
+    root.reader().fail(device.key_path("id"), id_expected,
+                       describe(*device.find("id")) + " (" + problem + ")");
+  }
   const Object discovery(root.reader(), device.find("discovery"), "device.discovery",
                          {"interface_broadcasts", "limited_broadcast", "loopback_ports",
                           "device_port", "extra"},
@@ -455,19 +536,39 @@ std::vector<double> read_numbers(const Reader& reader, const Json::Value* v, con
   return out;
 }
 
+// A point of S, [x, y, z] in metres, each within kMaxConfiguredPositionM of the origin.
+Eigen::Vector3d read_position(const Reader& reader, const Json::Value* v, const std::string& key) {
+  const std::vector<double> p =
+      read_numbers(reader, v, key, 3, "an array of 3 numbers [x, y, z] in metres");
+  const double limit = kMaxConfiguredPositionM;
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (std::abs(p[i]) > limit) {
+      reader.fail(key + "[" + std::to_string(i) + "]",
+                  "a number of metres in [" + format_number(-limit) + ", " +
+                      format_number(limit) + "] (a position in the reference space)",
+                  "the number " + format_number(p[i]));
+    }
+  }
+  return {p[0], p[1], p[2]};
+}
+
 void read_registration(const Object& root, LayerConfig& config) {
   const Reader& reader = root.reader();
   const Object registration(reader, root.find("registration"), "registration",
-                            {"reference_space", "T_S_C"}, "reference_space, T_S_C");
+                            {"reference_space", "T_S_C", "position_without_camera"},
+                            "reference_space, T_S_C, position_without_camera");
   config.reference_space = static_cast<RegistrationSpace>(registration.read_choice(
       "reference_space", static_cast<size_t>(config.reference_space), kSpaceNames));
+  if (const Json::Value* p = registration.find("position_without_camera")) {
+    config.p_S_without_camera =
+        read_position(reader, p, registration.key_path("position_without_camera"));
+  }
   const Json::Value* t = registration.find("T_S_C");
   if (t == nullptr) return;
   const Object pose(reader, t, "registration.T_S_C", {"p", "q"},
                     "the camera's pose in the reference space: p [x, y, z], q [w, x, y, z]");
   // Both parts: a rotation with the default position (or the reverse) is never a registration.
-  const std::vector<double> p = read_numbers(reader, pose.find("p"), pose.key_path("p"), 3,
-                                             "an array of 3 numbers [x, y, z] in metres");
+  const Eigen::Vector3d p = read_position(reader, pose.find("p"), pose.key_path("p"));
   const std::vector<double> q = read_numbers(reader, pose.find("q"), pose.key_path("q"), 4,
                                              "an array of 4 numbers [w, x, y, z]");
   Eigen::Quaterniond q_S_C(q[0], q[1], q[2], q[3]);
@@ -479,7 +580,7 @@ void read_registration(const Object& root, LayerConfig& config) {
   q_S_C.normalize();
   config.T_S_C = Eigen::Isometry3d::Identity();
   config.T_S_C.linear() = q_S_C.toRotationMatrix();
-  config.T_S_C.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+  config.T_S_C.translation() = p;
 }
 
 void read_emulated_profiles(const Object& root, LayerConfig& config) {
@@ -588,6 +689,8 @@ Eigen::Isometry3d default_T_S_C() {
   return T;
 }
 
+Eigen::Vector3d default_p_S_without_camera() { return {0.0, 1.0, -0.5}; }
+
 ConfigError::ConfigError(const std::string& file, const std::string& key,
                          const std::string& message)
     : std::runtime_error((file.empty() ? std::string("configuration") : file) + ": " +
@@ -615,13 +718,58 @@ LayerConfig parse_layer_config(const Json::Value& root, const std::string& sourc
   return config;
 }
 
+bool nothing_at(const std::string& path) {
+  std::error_code error;
+  const fs::file_status link = fs::symlink_status(path, error);
+  return link.type() == fs::file_type::not_found;
+}
+
+// What is at `path` (something is) when it is not a regular file through its symbolic links,
+// for the message; "" for a regular file. A FIFO or a device is refused too: reading one could
+// block the application's xrCreateInstance.
+std::string not_a_file(const std::string& path) {
+  std::error_code link_error, error;
+  const fs::file_status link = fs::symlink_status(path, link_error);
+  const fs::file_status target = fs::status(path, error);
+  if (fs::is_symlink(link) && error) {
+    if (error == std::errc::too_many_symbolic_link_levels) {
+      return "a symbolic link loop (" + error.message() + ")";
+    }
+    std::error_code ignored;
+    const std::string to = fs::read_symlink(path, ignored).string();
+    if (target.type() == fs::file_type::not_found) {
+      return "a dangling symbolic link to '" + to + "' (" + error.message() + ")";
+    }
+    return "a symbolic link to '" + to + "' that cannot be followed (" + error.message() + ")";
+  }
+  if (error) return "a path that cannot be examined (" + error.message() + ")";
+  switch (target.type()) {
+    case fs::file_type::regular:
+      return {};
+    case fs::file_type::directory:
+      return "a directory";
+    case fs::file_type::fifo:
+      return "a FIFO";
+    case fs::file_type::socket:
+      return "a socket";
+    case fs::file_type::block:
+    case fs::file_type::character:
+      return "a device";
+    default:
+      return "something other than a file";
+  }
+}
+
 LayerConfig load_layer_config(const std::string& path) {
+  if (nothing_at(path)) throw ConfigError(path, "", "no configuration file there");
+  if (const std::string what = not_a_file(path); !what.empty()) {
+    throw ConfigError(path, "", "expected a configuration file (JSON), got " + what);
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    std::error_code error;
-    const bool exists = fs::exists(path, error);
-    throw ConfigError(path, "", exists ? "cannot read the configuration file"
-                                       : "no configuration file there");
+    throw ConfigError(path, "", "cannot read the configuration file (" +
+                                    std::error_code(errno, std::generic_category()).message() +
+                                    ")");
   }
   Json::CharReaderBuilder builder;
   builder["collectComments"] = false;
@@ -630,7 +778,15 @@ LayerConfig load_layer_config(const std::string& path) {
   builder["rejectDupKeys"] = true;  // the second would silently win
   Json::Value root;
   std::string errors;
-  if (!Json::parseFromStream(builder, in, &root, &errors)) {
+  bool parsed = false;
+  try {
+    parsed = Json::parseFromStream(builder, in, &root, &errors);
+  } catch (const std::exception& e) {
+    // jsoncpp throws rather than reports some failures ("Exceeded stackLimit in readValue()."
+    // for nesting deeper than its limit of 1000): the same message, with the file's name.
+    throw ConfigError(path, "", "not valid JSON: " + std::string(e.what()));
+  }
+  if (!parsed) {
     // jsoncpp's message spans lines ("* Line 3, Column 5\n  Missing ','...\n"): one log line,
     // "Line 3, Column 5: Missing ','...", errors separated by "; ".
     std::string message;
@@ -669,6 +825,9 @@ Json::Value layer_config_to_json(const LayerConfig& c) {
   root["cube_model"] = c.cube_model_path;
   root["registration"]["reference_space"] = to_string(c.reference_space);
   root["registration"]["T_S_C"] = pose_to_json(c.T_S_C);
+  for (int i = 0; i < 3; ++i) {
+    root["registration"]["position_without_camera"].append(c.p_S_without_camera[i]);
+  }
   root["hand"] = to_string(c.hand);
   root["emulated_profiles"] = Json::Value(Json::arrayValue);
   for (const std::string& p : c.emulated_profiles) root["emulated_profiles"].append(p);

@@ -56,6 +56,16 @@ const std::vector<std::string>& supported_emulated_profiles();
 // the user at chest height, moving the way the hand moves.
 Eigen::Isometry3d default_T_S_C();
 
+// Without a camera the cube's position is not measured: the layer places it at a fixed point of
+// S, by default (0, 1.0, -0.5), half a metre in front of a user standing at the stage origin, at
+// the height of a hand held in front of the chest; the same point at which the default
+// registration puts a cube held half-way to its camera.
+Eigen::Vector3d default_p_S_without_camera();
+
+// Positions in the configuration (T_S_C.p, position_without_camera) are within this of S's
+// origin, per axis: a room-scale space is a few metres; 100 m catches a misplaced exponent.
+inline constexpr double kMaxConfiguredPositionM = 100.0;
+
 struct LayerConfig {
   // The file read ("" when built in memory without a name).
   std::string source_path;
@@ -79,6 +89,9 @@ struct LayerConfig {
   // registration: the camera's pose in the reference space.
   RegistrationSpace reference_space = RegistrationSpace::kStage;
   Eigen::Isometry3d T_S_C = default_T_S_C();
+  // registration.position_without_camera: where the cube is placed in S when there is no camera
+  // (camera.source ""), its orientation being the IMU's alone.
+  Eigen::Vector3d p_S_without_camera = default_p_S_without_camera();
 
   Hand hand = Hand::kRight;
   // Each one of supported_emulated_profiles(), without repetition; empty = the cube's own

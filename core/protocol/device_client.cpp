@@ -350,11 +350,11 @@ bool DeviceClient::handle_requests(int64_t now_ns) {
         }
         if (link_ == LinkState::kIdle || link_ == LinkState::kTerminated) {
           if (have_device_) {
-            // Known device (connect after terminate): bind it again directly, and confirm its
-            // boot with a fresh Hello.
+            // Known device (connect after terminate): its address again; a fresh Hello confirms
+            // that it is still this device (and which boot) before the Check.
             hello_confirmed_ = false;
             enter(LinkState::kBinding, now_ns);
-            send_check(now_ns);
+            next_hello_probe_ns_ = now_ns;
           } else {
             enter(LinkState::kDiscovering, now_ns);
             next_discovery_ns_ = now_ns;
@@ -447,9 +447,13 @@ void DeviceClient::tick(int64_t now_ns) {
     }
 
     case LinkState::kLost:
-      if (now_ns >= next_check_ns_) {
-        send_check(now_ns);
-        if (!hello_confirmed_) send(wire::Type::kDiscover, device_endpoint_, now_ns);
+      // The last address is asked for its Hello first: a Check binds whatever cube answers
+      // there, and another one may have taken the address (handle_hello binds ours).
+      if (hello_confirmed_) {
+        if (now_ns >= next_check_ns_) send_check(now_ns);
+      } else if (now_ns >= next_hello_probe_ns_) {
+        send(wire::Type::kDiscover, device_endpoint_, now_ns);
+        next_hello_probe_ns_ = now_ns + to_ns(params_.rebind_period);
       }
       if (now_ns >= next_discovery_ns_) {
         // The device may come back at another address (DHCP, a simulator on another port).
@@ -550,6 +554,10 @@ void DeviceClient::handle_datagram(const uint8_t* data, size_t len, const fw::En
                          link_ == LinkState::kLost || link_ == LinkState::kRejected;
   if (link_ == LinkState::kIdle || link_ == LinkState::kStopped || (!from_device && !searching)) {
     ++work_.foreign;
+    // A late answer to the discovery from a second device with our id: still worth saying.
+    if (is_connected(link_) && len > 3 && data[3] == static_cast<uint8_t>(wire::Type::kHello)) {
+      note_duplicate_hello(data, len, from, arrival_ns);
+    }
     return;
   }
   const wire::DecodeError error = wire::decode(data, len, &rx_packet_);
@@ -712,16 +720,19 @@ void DeviceClient::handle_hello(const wire::Hello& hello, const fw::Endpoint& fr
     return;
   }
 
-  if (!have_device_ || hello.device_id != device_id_) {
+  if (!have_device_) {
     ++work_.foreign;
     return;
   }
-  if (from != device_endpoint_) {
-    core_log().info("device {} moved from {} to {}", format_device_id(device_id_),
-                 to_string(device_endpoint_), to_string(from));
-    device_endpoint_ = from;
-    work_.device.endpoint = from;
+  if (hello.device_id != device_id_) {
+    if (from == device_endpoint_) {
+      refuse_other_device(hello, now_ns);
+    } else {
+      ++work_.foreign;  // another cube somewhere, answering the rediscovery
+    }
+    return;
   }
+  if (from != device_endpoint_ && !accept_move(from, now_ns)) return;
   if (hello.boot_id != boot_id_) {
     const std::string scale_problem = check_full_scales(hello);
     if (!scale_problem.empty()) {
@@ -748,6 +759,63 @@ void DeviceClient::handle_hello(const wire::Hello& hello, const fw::Endpoint& fr
   }
   hello_confirmed_ = true;
   if (link_ == LinkState::kLost || link_ == LinkState::kBinding) send_check(now_ns);
+}
+
+void DeviceClient::refuse_other_device(const wire::Hello& hello, int64_t now_ns) {
+  // Once bound, the link stays with its device: a configured id is a contract, and the
+  // tracker's calibration and state are that cube's. (Another cube that took the address after
+  // ours went away would otherwise be bound by the re-bind, and held.)
+  ++work_.other_device_hellos;
+  const std::string ours = format_device_id(device_id_);
+  const std::string why = selector_id_ ? "the device configured is " + ours
+                                       : "this link stays with the device it bound first, " + ours;
+  work_.problem = "device " + format_device_id(hello.device_id) + " answers at " +
+                  to_string(device_endpoint_) + ", where device " + ours +
+                  " was: not binding it (" + why + ")";
+  if (last_other_device_log_ns_ == 0 || now_ns - last_other_device_log_ns_ > kErrorRelogNs) {
+    core_log().warn("{}", work_.problem);
+    last_other_device_log_ns_ = now_ns;
+  }
+}
+
+void DeviceClient::note_duplicate_hello(const uint8_t* data, size_t len,
+                                        const fw::Endpoint& from, int64_t now_ns) {
+  if (wire::decode(data, len, &rx_packet_) != wire::DecodeError::kOk ||
+      rx_packet_.header.type != wire::Type::kHello ||
+      rx_packet_.payload.hello.device_id != device_id_ || from == device_endpoint_) {
+    return;
+  }
+  report_duplicate(from, now_ns);
+}
+
+void DeviceClient::report_duplicate(const fw::Endpoint& from, int64_t now_ns) {
+  ++work_.duplicate_id_hellos;
+  if (last_duplicate_log_ns_ == 0 || now_ns - last_duplicate_log_ns_ > kErrorRelogNs) {
+    core_log().warn("two devices answer with id {}: at {} ({}) and at {}; keeping the first",
+                    format_device_id(device_id_), to_string(device_endpoint_), to_string(link_),
+                    to_string(from));
+    last_duplicate_log_ns_ = now_ns;
+  }
+}
+
+bool DeviceClient::accept_move(const fw::Endpoint& from, int64_t now_ns) {
+  // Our id from a second address while the first still answers: two devices with one id (a
+  // cloned MAC, a simulator started twice). The first is kept; switching would bind both. With
+  // an address as the selector the device never moves: the address is what was asked for.
+  const bool current_answers =
+      is_connected(link_) || link_ == LinkState::kRejected ||
+      (link_ == LinkState::kBinding && last_rx_ns_ >= state_since_ns_);
+  if (current_answers || selector_endpoint_) {
+    report_duplicate(from, now_ns);
+    return false;
+  }
+  core_log().info("device {} moved from {} to {}", format_device_id(device_id_),
+                  to_string(device_endpoint_), to_string(from));
+  device_endpoint_ = from;
+  work_.device.endpoint = from;
+  // Found there: binding. A second device with our id answering meanwhile is then a duplicate.
+  if (link_ == LinkState::kLost) enter(LinkState::kBinding, now_ns);
+  return true;
 }
 
 void DeviceClient::adopt_device(const wire::Hello& hello, const fw::Endpoint& from) {
@@ -840,9 +908,8 @@ void DeviceClient::apply_device_state(wire::SessionState device_state, int64_t n
       // restart the stream only once a Hello has told which boot this is.
       if (link_ != LinkState::kBinding) {
         core_log().info("device {}: no longer bound, binding again", format_device_id(device_id_));
-        suspect_reboot(now_ns);
+        suspect_reboot(now_ns);  // the Check follows the Hello (handle_hello)
         enter(LinkState::kBinding, now_ns);
-        send_check(now_ns);
       }
       break;
     case wire::SessionState::kBound:
@@ -1026,6 +1093,7 @@ void DeviceClient::enter_lost(int64_t now_ns) {
   hello_confirmed_ = false;
   pending_command_ = kNoCommand;
   next_check_ns_ = now_ns;
+  next_hello_probe_ns_ = now_ns;
   next_discovery_ns_ = now_ns;
   enter(LinkState::kLost, now_ns);
 }
@@ -1088,6 +1156,9 @@ void DeviceClient::send_discover_all(int64_t now_ns) {
 }
 
 void DeviceClient::send_check(int64_t now_ns) {
+  // A Check binds whatever device answers at the address: only once a Hello from there has
+  // confirmed that it is ours (its id; which boot) since the link was last in doubt.
+  if (!hello_confirmed_) return;
   tx_packet_ = wire::Packet{};
   tx_packet_.header.type = wire::Type::kCheck;
   tx_packet_.payload.check.flags = params_.calibrate_on_bind ? wire::kCheckCalibrate : 0;

@@ -16,9 +16,15 @@
 //
 // The client keeps a goal (bound / streaming in a mode / halted) and converges the device to it:
 // commands are re-sent until acknowledged, and after a loss (no datagram for 250 ms while
-// streaming, 3 s otherwise) it re-sends Check to the last address and rediscovers by id every
+// streaming, 3 s otherwise) it asks the last address for its Hello and rediscovers by id every
 // rebind_period; when the device answers — a restarted one with a new boot id resets sequence
 // tracking, clock sync and time unwrapping — it binds again and restarts the stream.
+//
+// Once bound, the link stays with that device (its id): a Check goes to an address only after a
+// Hello from there has confirmed the id, so another device that answers at the address (a cube
+// started where ours was) is reported (stats().problem, a warning) and never bound; our id from
+// a second address while the first answers (two devices with one id) is reported and ignored,
+// and is taken as the device's new address only when the first has gone silent.
 #pragma once
 
 #include <atomic>
@@ -191,6 +197,11 @@ struct DeviceClientStats {
   wire::DecodeStats decode;    // per reason
   uint64_t malformed = 0;      // decode.total_dropped()
   uint64_t foreign = 0;        // from addresses other than the device's, or other devices
+  // Hellos of another device from the bound device's address (a cube started where ours was:
+  // not bound unless device.id is that address) and of the device's own id from a second
+  // address while the first answers (two cubes with one id: the first is kept).
+  uint64_t other_device_hellos = 0;
+  uint64_t duplicate_id_hellos = 0;
   uint64_t unexpected = 0;     // valid but out of place (host-to-device types, stray acks)
   uint64_t send_failures = 0;  // datagrams the local stack refused
 
@@ -298,6 +309,14 @@ class DeviceClient {
   void terminate_handshake();
 
   void adopt_device(const wire::Hello& hello, const fw::Endpoint& from);
+  // Another device's Hello from our device's address: counted, said, never bound.
+  void refuse_other_device(const wire::Hello& hello, int64_t now_ns);
+  // Our id from another address: a move (the device's address is silent) or a duplicate.
+  bool accept_move(const fw::Endpoint& from, int64_t now_ns);
+  // A datagram from elsewhere while connected that may be a Hello of our id (a duplicate).
+  void note_duplicate_hello(const uint8_t* data, size_t len, const fw::Endpoint& from,
+                            int64_t now_ns);
+  void report_duplicate(const fw::Endpoint& from, int64_t now_ns);
   void reset_boot_state();
   bool selector_accepts(const wire::Hello& hello, const fw::Endpoint& from) const;
   // Sequence or clock went back: the device may have rebooted; probe its Hello.
@@ -381,6 +400,8 @@ class DeviceClient {
   int terminate_attempts_ = 0;
   int64_t next_terminate_ns_ = 0;
   int64_t last_error_log_ns_ = 0;
+  int64_t last_other_device_log_ns_ = 0;
+  int64_t last_duplicate_log_ns_ = 0;
 
   // Calibration.
   bool calibration_send_pending_ = false;

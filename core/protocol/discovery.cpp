@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cstring>
+#include <string>
 
 #include "core/protocol/core_log.hpp"
 #include "core/protocol/device_id.hpp"
@@ -20,6 +21,12 @@ void add_unique(std::vector<fw::Endpoint>* endpoints, const fw::Endpoint& endpoi
   if (std::find(endpoints->begin(), endpoints->end(), endpoint) == endpoints->end()) {
     endpoints->push_back(endpoint);
   }
+}
+
+std::string joined(const std::vector<std::string>& parts) {
+  std::string text;
+  for (const std::string& part : parts) text += (text.empty() ? "" : ", ") + part;
+  return text;
 }
 
 }  // namespace
@@ -41,6 +48,38 @@ std::vector<fw::Endpoint> discovery_endpoints(const DiscoveryTargets& targets) {
   }
   for (const fw::Endpoint& extra : targets.extra) add_unique(&endpoints, extra);
   return endpoints;
+}
+
+std::string describe_targets(const DiscoveryTargets& targets) {
+  std::vector<std::string> parts;
+  if (targets.interface_broadcasts) parts.emplace_back("interface broadcasts");
+  if (targets.limited_broadcast) {
+    parts.push_back(to_string(fw::Endpoint{kBroadcastIp, targets.device_port}));
+  }
+  if (targets.loopback_ports && targets.loopback_port_count > 0) {
+    const uint32_t last = std::min<uint32_t>(
+        65535u, uint32_t{targets.device_port} + targets.loopback_port_count - 1u);
+    parts.push_back(to_string(fw::Endpoint{kLoopbackIp, targets.device_port}) +
+                    (last > targets.device_port ? "-" + std::to_string(last) : ""));
+  }
+  for (const fw::Endpoint& extra : targets.extra) parts.push_back(to_string(extra));
+  return parts.empty() ? "nowhere" : joined(parts);
+}
+
+std::vector<DuplicateId> duplicate_ids(const std::vector<DiscoveredDevice>& devices) {
+  std::vector<DuplicateId> duplicates;
+  for (size_t i = 0; i < devices.size(); ++i) {
+    const uint64_t id = devices[i].device_id;
+    const bool listed = std::any_of(duplicates.begin(), duplicates.end(),
+                                    [&](const DuplicateId& d) { return d.device_id == id; });
+    if (listed) continue;
+    DuplicateId entry{id, {devices[i].endpoint}};
+    for (size_t j = i + 1; j < devices.size(); ++j) {
+      if (devices[j].device_id == id) add_unique(&entry.endpoints, devices[j].endpoint);
+    }
+    if (entry.endpoints.size() > 1) duplicates.push_back(std::move(entry));
+  }
+  return duplicates;
 }
 
 bool category_matches(wire::Category wanted, wire::Category device) {
@@ -127,6 +166,14 @@ std::vector<DiscoveredDevice> discover(UdpSocket& socket, const DiscoveryParams&
     core_log().debug("discovery: {} at {} ({})", devices.back().id, to_string(from),
                   availability_name(hello.state));
     if (params.stop_after > 0 && devices.size() >= params.stop_after) break;
+  }
+  for (const DuplicateId& duplicate : duplicate_ids(devices)) {
+    std::vector<std::string> where;
+    for (const fw::Endpoint& endpoint : duplicate.endpoints) where.push_back(to_string(endpoint));
+    core_log().warn("discovery: {} devices answer with id {} (at {}): a cloned id, or a "
+                    "simulator started twice; a client bound by this id takes the first",
+                    duplicate.endpoints.size(), format_device_id(duplicate.device_id),
+                    joined(where));
   }
   return devices;
 }

@@ -31,6 +31,17 @@ struct DiscoveryTargets {
 
 // The distinct endpoints a Discover goes to.
 std::vector<fw::Endpoint> discovery_endpoints(const DiscoveryTargets& targets);
+// Where discovery looks, in words for a log ("interface broadcasts, 255.255.255.255:51730,
+// 127.0.0.1:51730-51745, 10.0.0.7:51730"); "nowhere" when every target is off.
+std::string describe_targets(const DiscoveryTargets& targets);
+
+// The devices that answered with one id from more than one address ("two cubes with one id":
+// a cloned MAC, or a simulator started twice): each such id once, with every address, in the
+// order they answered. Empty when every id answered from one address.
+struct DuplicateId {
+  uint64_t device_id = 0;
+  std::vector<fw::Endpoint> endpoints;
+};
 
 struct DiscoveryParams {
   // Category asked for; kGeneral = every category. Hellos of other categories are dropped.
@@ -66,8 +77,11 @@ DiscoveredDevice make_discovered_device(const wire::Hello& hello, const fw::Endp
 // Encodes a Discover request into `out`; returns its length (0 when capacity is too small).
 size_t encode_discover(wire::Category category, uint32_t seq, uint8_t* out, size_t capacity);
 
+std::vector<DuplicateId> duplicate_ids(const std::vector<DiscoveredDevice>& devices);
+
 // Runs one discovery on a socket of its own. Devices are deduplicated by id and endpoint and
-// returned in the order they answered. Throws std::system_error only when no socket can be
+// returned in the order they answered; one id answering from several addresses is logged as a
+// warning (duplicate_ids) and every answer kept. Throws std::system_error only when no socket can be
 // opened; unreachable targets are skipped.
 std::vector<DiscoveredDevice> discover(const DiscoveryParams& params);
 

@@ -6,8 +6,9 @@
 // Flags, as the OpenXR layer maps them (XrSpaceLocationFlags):
 //   orientation_valid / _tracked  while the IMU streams. Before the first camera fix (and without
 //                                 a camera) the orientation comes from an IMU-only attitude
-//                                 filter: gravity is right, the heading arbitrary
-//                                 (heading_from_camera false).
+//                                 filter: gravity is right, the heading is the cube's own at the
+//                                 start (TrackerCore::snapshot: W turned so that the first
+//                                 attitude has no turn about z; heading_from_camera false).
 //   position_valid                from the first camera fix on, until inertial-only has lasted
 //                                 the configured limit (2 s).
 //   position_tracked              only with a recent camera pose (state tracking).
@@ -17,6 +18,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <type_traits>
@@ -39,7 +41,8 @@ struct PoseSnapshot {
   bool orientation_tracked = false;
   bool position_valid = false;
   bool position_tracked = false;
-  // The orientation's heading is W's (from the camera). False: IMU-only, heading arbitrary.
+  // The orientation's heading is W's (from the camera). False: IMU-only, the heading relative
+  // to the cube's at the start (or at the attitude filter's restart after an IMU gap).
   bool heading_from_camera = false;
   // T_C_W is known (the world was aligned from gravity while the camera saw the cube at rest).
   bool world_aligned = false;
@@ -82,6 +85,16 @@ struct PoseSnapshot {
   void set_T_C_W(const Eigen::Isometry3d& T_C_W);
 };
 static_assert(std::is_trivially_copyable_v<PoseSnapshot>);
+
+// The turn about z in q_W_B: the twist of its swing-twist decomposition q = twist * swing (the
+// swing about a horizontal axis), which is (w, 0, 0, z) normalised: the heading part of an
+// orientation in a z-up world. A half turn about a horizontal axis has no defined twist: the
+// identity then. The IMU-only world's heading is fixed with it (TrackerCore::snapshot).
+inline Eigen::Quaterniond heading_about_z(const Eigen::Quaterniond& q_W_B) {
+  const double norm = std::hypot(q_W_B.w(), q_W_B.z());
+  if (norm < 1e-9) return Eigen::Quaterniond::Identity();
+  return Eigen::Quaterniond(q_W_B.w() / norm, 0.0, 0.0, q_W_B.z() / norm);
+}
 
 // The snapshot extrapolated to t_ns with constant velocities: q(t) = q ⊗ exp(w_B Δt) (the body
 // rate turns B about its own axes), p(t) = p + v Δt; t_ns becomes the requested time, flags and

@@ -57,16 +57,26 @@ void Tracker::validate_and_build(TrackerSetup& setup) {
           "poll_period_s must be in (0, 0.1]");
   require(params_.max_samples_per_publish >= 1, "max_samples_per_publish must be >= 1");
   require(params_.predict_horizon_s >= 0.0, "predict_horizon_s must be >= 0");
-  if (setup.frames && setup.camera) {
-    throw std::invalid_argument("Tracker: give either frames or a camera input, not both");
+  const bool opener = static_cast<bool>(setup.camera_opener.open);
+  if (static_cast<int>(setup.frames != nullptr) + static_cast<int>(opener) +
+          static_cast<int>(setup.camera != nullptr) > 1) {
+    throw std::invalid_argument(
+        "Tracker: give one of frames, a camera opener or a camera input, not several");
+  }
+  if ((setup.frames || opener) && !setup.intrinsics) {
+    throw std::invalid_argument("Tracker: frames need camera intrinsics");
   }
   if (setup.frames) {
-    if (!setup.intrinsics) throw std::invalid_argument("Tracker: frames need camera intrinsics");
     camera_ = std::make_unique<DetectorCameraInput>(std::move(setup.frames), model_,
+                                                    *setup.intrinsics, params_.camera);
+  } else if (opener) {
+    camera_ = std::make_unique<DetectorCameraInput>(std::move(setup.camera_opener), model_,
                                                     *setup.intrinsics, params_.camera);
   } else {
     camera_ = std::move(setup.camera);
   }
+  // Before the camera thread runs: an opener's name, or an open source's description.
+  if (camera_) camera_name_ = camera_->describe();
   core_ = std::make_unique<TrackerCore>(params_, model_, std::move(setup.calibration));
 }
 
@@ -122,6 +132,11 @@ TrackerStats Tracker::stats() const {
   return stats;
 }
 
+std::optional<CameraInputStatus> Tracker::camera_status() const {
+  if (!camera_) return std::nullopt;
+  return camera_->status();
+}
+
 // ---- camera thread ----
 
 void Tracker::camera_loop() {
@@ -137,8 +152,9 @@ void Tracker::camera_loop() {
     if (!got) {
       camera_ended_.store(true, std::memory_order_release);
       if (!stop_requested_.load(std::memory_order_acquire)) {
-        core_log().warn("tracker: camera {} ended; tracking continues IMU-only",
-                     camera_->describe());
+        const std::string problem = camera_->status().problem;
+        core_log().warn("tracker: camera {} ended{}; tracking continues IMU-only",
+                        camera_->describe(), problem.empty() ? "" : " (" + problem + ")");
       }
       return;
     }

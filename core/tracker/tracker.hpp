@@ -9,7 +9,9 @@
 //    every link change;
 //  * the camera thread (when there is a camera) measures frames (CameraInput: FrameSource +
 //    CubeDetector, whose tracking-mode prior is the latest snapshot predicted to the frame's
-//    exposure) and hands the measurements, in C, to the fusion thread through an SPSC queue;
+//    exposure) and hands the measurements, in C, to the fusion thread through an SPSC queue; it
+//    opens a live camera itself and reopens it with backoff when it fails (camera_input.hpp), so
+//    neither the fusion thread nor the application ever waits for a camera;
 //  * readers (any thread, any rate): latest() / predict() read a SeqlockSlot: never blocking,
 //    never allocating, taking no lock.
 //
@@ -58,10 +60,14 @@ namespace cubexr::tracker {
 
 struct TrackerSetup {
   vision::CubeModel model = vision::CubeModel::default_model();
-  // A camera: either frames (measured here with a CubeDetector; intrinsics required) ...
+  // A camera: either frames (measured here with a CubeDetector; intrinsics required), from an
+  // open source (its end is the camera's end) ...
   std::unique_ptr<vision::FrameSource> frames;
+  // ... or from a source the camera thread opens, and reopens with backoff after a failure when
+  // it is live (camera_opener.open set; intrinsics required) ...
+  FrameSourceOpener camera_opener;
   std::optional<vision::CameraIntrinsics> intrinsics;
-  // ... or measurements (tests, benchmarks). Neither: IMU-only (position never valid).
+  // ... or measurements (tests, benchmarks). None: IMU-only (position never valid).
   std::unique_ptr<CameraInput> camera;
   // Replaces the per-device calibration file.
   std::optional<imu::ImuCalibration> calibration;
@@ -100,6 +106,11 @@ class Tracker {
   // latest() extrapolated to t_ns (pose_snapshot.hpp predict, params.predict_horizon_s).
   PoseSnapshot predict(int64_t t_ns) const;
   TrackerStats stats() const;
+  // The camera input's state (opening, streaming, retrying, ended), nullopt without a camera.
+  // Any thread; not for a hot path (it may wait for the camera thread's brief lock).
+  std::optional<CameraInputStatus> camera_status() const;
+  // What the log calls the camera (the configured source), empty without one.
+  const std::string& camera_name() const { return camera_name_; }
 
   const Params& params() const { return params_; }
   const vision::CubeModel& model() const { return model_; }
@@ -127,6 +138,7 @@ class Tracker {
   vision::CubeModel model_;
   std::unique_ptr<SampleSource> source_;
   std::unique_ptr<CameraInput> camera_;
+  std::string camera_name_;
   TrackerTap* tap_ = nullptr;
 
   // Fusion-thread state.

@@ -116,6 +116,8 @@ void TrackerCore::add_imu(protocol::ImuSample sample) {
       attitude_->reset();
       rest_.reset();
       attitude_updates_ = 0;
+      // The restarted filter's heading starts anew: an offset to the old one means nothing.
+      heading_reference_ = HeadingReference::kNone;
     } else if (dt_s > 0.0) {
       if (rest_.update(gyr, acc, dt_s) && params_.rest_gyro_bias) {
         update_rest_gyro_bias(sample.host_time_ns);
@@ -124,6 +126,7 @@ void TrackerCore::add_imu(protocol::ImuSample sample) {
       }
       if (attitude_->update_imu(gyr - rest_gyro_bias_, acc, dt_s) == imu::UpdateResult::kApplied) {
         ++attitude_updates_;
+        if (heading_reference_ == HeadingReference::kNone) take_start_heading();
       }
     }
   }
@@ -137,6 +140,13 @@ void TrackerCore::add_imu(protocol::ImuSample sample) {
   if (!have_imu_ || sample.host_time_ns > last_imu_ns_) last_imu_ns_ = sample.host_time_ns;
   last_gyr_ = gyr;
   have_imu_ = true;
+}
+
+void TrackerCore::take_start_heading() {
+  // The filter's own heading is the IMU chip's at its first sample; the cube's is wanted.
+  const Eigen::Quaterniond q_E_B = (attitude_->q_E_I() * q_I_B_).normalized();
+  q_W_E_ = heading_about_z(q_E_B).conjugate();
+  heading_reference_ = HeadingReference::kStart;
 }
 
 void TrackerCore::add_force(const protocol::ForceSample& sample) {
@@ -283,13 +293,14 @@ PoseSnapshot TrackerCore::snapshot(protocol::LinkState link) {
     if (attitude_updates_ > 0) {
       if (const auto offset = yaw_offset(fused.q_W_M, q_E_B)) {
         q_W_E_ = *offset;
-        has_heading_offset_ = true;
+        heading_reference_ = HeadingReference::kCamera;
       }
     }
   } else {
-    // IMU-only: gravity from the attitude filter, the heading of the last fused estimate if any.
-    s.set_q_W_B(has_heading_offset_ ? Eigen::Quaterniond(q_W_E_ * q_E_B) : q_E_B);
-    s.heading_from_camera = has_heading_offset_;
+    // IMU-only: gravity from the attitude filter, the heading of the last fused estimate, else
+    // the start's (q_W_E_ is set at every first attitude, before which nothing is valid).
+    s.set_q_W_B((q_W_E_ * q_E_B).normalized());
+    s.heading_from_camera = heading_reference_ == HeadingReference::kCamera;
     s.set_w_B(R_B_I_ * (last_gyr_ - rest_gyro_bias_ - attitude_->gyro_bias_rad_s()));
   }
   if (link_gone(link)) state = TrackingState::kLost;

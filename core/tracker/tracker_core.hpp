@@ -5,8 +5,8 @@
 // reproduces the live pipeline exactly and deterministically.
 //
 // What it does per event (the frames and states are described in tracker.hpp):
-//   add_imu          device calibration, rest detector, rest gyro bias, IMU-only attitude filter,
-//                    PoseFusion::add_imu
+//   add_imu          device calibration, rest detector, rest gyro bias, IMU-only attitude filter
+//                    (its heading fixed at the first attitude, see snapshot), PoseFusion::add_imu
 //   add_force        GripForce
 //   add_observation  world alignment (until aligned), then T_W_B = T_W_C T_C_B queued until the
 //                    IMU has reached its exposure
@@ -60,6 +60,12 @@ class TrackerCore {
   int apply_pending();
 
   // The current estimate as it is published for `link`; counts the state changes in stats().
+  // Without a fused pose (no camera, or none yet) the orientation is the IMU-only attitude in a
+  // gravity-aligned W whose heading is the cube's at the first attitude: there q_W_B has no turn
+  // about W's z (the twist of its swing-twist decomposition about z is the identity: the
+  // orientation is the cube's tilt alone), so a cube that starts level, +z up, starts with its
+  // axes along W's. The attitude filter's restart after an IMU gap takes the heading again. Once
+  // the fusion has had a camera pose, the IMU-only orientation keeps the camera's heading.
   PoseSnapshot snapshot(protocol::LinkState link);
 
   // The fusion thread's counters (camera-thread counters stay zero here).
@@ -79,6 +85,7 @@ class TrackerCore {
   void apply_calibration(const imu::ImuCalibration& calibration, const std::string& source);
   void update_rest_gyro_bias(int64_t t_ns);
   void offer_to_alignment(const CameraObservation& observation);
+  void take_start_heading();
 
   TrackerParams params_;
   Eigen::Quaterniond q_I_B_;  // from T_B_I
@@ -103,7 +110,11 @@ class TrackerCore {
   std::array<int64_t, kBiasCandidates> bias_candidate_t_{};
   size_t bias_candidate_head_ = 0, bias_candidates_ = 0;
   uint64_t attitude_updates_ = 0;
-  bool has_heading_offset_ = false;
+  // What fixes the IMU-only orientation's heading (q_W_E_): nothing yet, the cube's heading at
+  // the first attitude (no camera fix yet, or after the attitude filter restarted), or the last
+  // fused estimate (the camera's W).
+  enum class HeadingReference : uint8_t { kNone, kStart, kCamera };
+  HeadingReference heading_reference_ = HeadingReference::kNone;
   Eigen::Quaterniond q_W_E_ = Eigen::Quaterniond::Identity();  // yaw only
   std::array<fusion::CameraPose, kPendingCapacity> pending_{};
   size_t pending_head_ = 0, pending_count_ = 0;

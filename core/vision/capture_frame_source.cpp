@@ -1,5 +1,6 @@
 #include "core/vision/capture_frame_source.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -28,6 +29,11 @@ std::string fourcc_text(double fourcc) {
   return text;
 }
 
+// FFmpeg's timeout properties are whole milliseconds; at least 1 (0 would mean its default).
+int timeout_ms(double seconds) {
+  return static_cast<int>(std::clamp(std::llround(seconds * 1000.0), 1LL, 3'600'000LL));
+}
+
 const char* kind_prefix(CaptureKind kind) {
   switch (kind) {
     case CaptureKind::kV4l2: return "v4l2";
@@ -52,7 +58,11 @@ CaptureFrameSource::CaptureFrameSource(CaptureKind kind, const std::string& spec
         break;
       }
       case CaptureKind::kNetwork:
-        opened = capture_.open(spec_, cv::CAP_FFMPEG);
+        // Open-only properties: without them FFmpeg may block 30 s on a camera that went away.
+        opened = capture_.open(
+            spec_, cv::CAP_FFMPEG,
+            {cv::CAP_PROP_OPEN_TIMEOUT_MSEC, timeout_ms(options_.open_timeout_s),
+             cv::CAP_PROP_READ_TIMEOUT_MSEC, timeout_ms(options_.read_timeout_s)});
         // Most network backends ignore it; where honoured it keeps only the newest frames.
         if (opened) capture_.set(cv::CAP_PROP_BUFFERSIZE, options_.buffer_size);
         break;

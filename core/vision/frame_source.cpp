@@ -27,14 +27,27 @@ bool is_device_index(const std::string& spec) {
   return true;
 }
 
+bool is_network_url(const std::string& spec) {
+  return starts_with_ci(spec, "http://") || starts_with_ci(spec, "https://") ||
+         starts_with_ci(spec, "rtsp://");
+}
+
+bool is_v4l2_spec(const std::string& spec) {
+  return is_device_index(spec) || starts_with_ci(spec, "/dev/video");
+}
+
 }  // namespace
+
+bool is_live_source(const std::string& spec) {
+  return is_network_url(spec) || is_v4l2_spec(spec);
+}
 
 std::unique_ptr<FrameSource> open_frame_source(const std::string& spec, const CameraOptions& options) {
   if (spec.empty()) throw std::runtime_error("frame source: empty (expected a device, URL, folder or file)");
-  if (starts_with_ci(spec, "http://") || starts_with_ci(spec, "https://") || starts_with_ci(spec, "rtsp://")) {
+  if (is_network_url(spec)) {
     return std::make_unique<CaptureFrameSource>(CaptureKind::kNetwork, spec, options);
   }
-  if (is_device_index(spec) || starts_with_ci(spec, "/dev/video")) {
+  if (is_v4l2_spec(spec)) {
     return std::make_unique<CaptureFrameSource>(CaptureKind::kV4l2, spec, options);
   }
   std::error_code ec;

@@ -36,7 +36,18 @@ struct CameraOptions {
   int buffer_size = 1;        // frames queued in the driver (1-2 cut latency)
   // Capture-to-exposure latency subtracted from the arrival time, seconds.
   double latency_s = 0.0;
+  // Network cameras (FFmpeg): how long opening the stream and waiting for a frame may block
+  // (CAP_PROP_OPEN_TIMEOUT_MSEC / CAP_PROP_READ_TIMEOUT_MSEC; FFmpeg's own default is 30 s).
+  // They bound how long a camera that went away holds the camera thread, and so how long
+  // stopping the tracker (the application's exit) can wait for it.
+  double open_timeout_s = 2.0;
+  double read_timeout_s = 2.0;
 };
+
+// A camera (V4L2 device or index, http/https/rtsp URL) rather than a recording (video file, image
+// folder): a live source that fails may come back (a restarted IP camera, a replugged USB
+// camera), a recording that ends does not.
+bool is_live_source(const std::string& spec);
 
 // "/dev/videoN" or "N": V4L2 (CAP_V4L2); "http://..." / "https://..." / "rtsp://...": network
 // camera (FFmpeg backend); an existing directory: image folder (*.png, *.jpg, *.jpeg, *.bmp, in

@@ -8,7 +8,10 @@
 #                    the profile-changed event, cube stopped -> inactive -> re-bound, core
 #                    validation clean, CUBEXR_LAYER_DISABLE=1 -> the runtime alone
 #                    (SERIAL: real-time behaviour; each case well under 60 s);
-#                    `cubexr demo` (the real binary): its summary, CSV and plot
+#                    `cubexr demo` (the real binary): its summary, CSV and plot;
+#                    without a camera: the IMU's orientation at the configured place;
+#                    faults (issue 19): the camera and the cube restarted during one run,
+#                    another cube at the configured cube's address, an absent cube reported
 if(NOT CUBEXR_TEST_RUNTIME_MANIFEST)
   message(WARNING "tests/e2e: no test runtime (CUBEXR_TEST_RUNTIME_MANIFEST): "
                   "cubexr_e2e_test is not built")
@@ -21,7 +24,8 @@ if(NOT TARGET cubexr OR NOT TARGET cubexr-probe)
 endif()
 
 cubexr_add_test(cubexr_e2e_test SERIAL THREADS
-  SOURCES driver_e2e_test.cpp e2e_fixture.cpp demo_test.cpp
+  SOURCES driver_e2e_test.cpp e2e_fixture.cpp demo_test.cpp imu_only_e2e_test.cpp
+          faults_e2e_test.cpp
   LIBS cubexr_sim_rig cubexr_probe_process JsonCpp::JsonCpp
   LABELS integration)
 target_include_directories(cubexr_e2e_test PRIVATE ${CUBEXR_ROOT})

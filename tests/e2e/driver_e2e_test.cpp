@@ -21,7 +21,9 @@
 #include <vector>
 
 #include "core/protocol/host_clock.hpp"
+#include "core/tracker/tracker_types.hpp"
 #include "tests/e2e/e2e_fixture.hpp"
+#include "tests/support/time_scale.hpp"
 
 namespace cubexr::e2e {
 namespace {
@@ -340,6 +342,12 @@ TEST_F(DriverE2eTest, StoppedCubeGoesInactiveAndComesBackAfterRebind) {
   // A row's t_host_s is the display time xrWaitFrame predicted, one frame period (90 Hz, the
   // test runtime's default) after the probe read the actions: the row shows the state then.
   constexpr double kFramePeriodS = 1.0 / 90.0;
+  // The tracker decides: the device is lost device_lost_after_s (200 ms) after its last datagram,
+  // and the layer's actions go inactive with it. The margin (50 ms on an idle release build:
+  // inactive within 250 ms; wider in a sanitizer build) is for the tracker's and the layer's
+  // threads, and is scaled.
+  const double lost_after_s = tracker::TrackerParams{}.device_lost_after_s;
+  const double inactive_after_s = lost_after_s + test::scaled(0.05 + kSlack * 0.15);
   size_t active_before = 0, rows_before = 0;
   std::optional<double> first_inactive, first_active_again;
   for (const ProbeRow& row : r.rows) {
@@ -350,8 +358,8 @@ TEST_F(DriverE2eTest, StoppedCubeGoesInactiveAndComesBackAfterRebind) {
     }
     if (read_s >= t_stop && read_s < t_restart) {
       if (!first_inactive && row.none_active) first_inactive = read_s;
-      // Every row read from 250 ms after the stop until the new cube: nothing active.
-      if (read_s >= t_stop + 0.25 + kSlack * 0.15) {
+      // Every row read from inactive_after_s (250 ms) after the stop until the new cube: nothing.
+      if (read_s >= t_stop + inactive_after_s) {
         EXPECT_TRUE(row.none_active) << "read at t_stop + " << read_s - t_stop << " s";
       }
     }
@@ -361,7 +369,7 @@ TEST_F(DriverE2eTest, StoppedCubeGoesInactiveAndComesBackAfterRebind) {
   EXPECT_EQ(active_before, rows_before) << "the cube was not active before the stop";
   ASSERT_TRUE(first_inactive.has_value()) << describe(r);
   // The probe reads every 20 ms: the first inactive read may come that much after the change.
-  EXPECT_LE(*first_inactive - t_stop, 0.25 + 0.02 + kSlack * 0.15);
+  EXPECT_LE(*first_inactive - t_stop, inactive_after_s + 0.02);
   ASSERT_TRUE(first_active_again.has_value()) << "never active again after the re-bind\n"
                                               << describe(r);
   // Once back, it stays. Under ThreadSanitizer the simulated cube's force stream can fall behind

@@ -50,11 +50,17 @@ int64_t to_ns(double t_host_s) {
   return std::llround(t_host_s * 1e9);
 }
 
+std::string source_file(const char* relative) {
+  // A path join, not std::string + literal: GCC 12's -Warray-bounds misfires on the latter at
+  // -O2 here (a false positive, an error under -Werror).
+  return (fs::path(CUBEXR_E2E_SOURCE_DIR) / relative).string();
+}
+
 void DriverE2eTest::SetUp() {
   home_ = std::make_unique<test::IsolatedXrHome>("cubexr-e2e", CUBEXR_E2E_RUNTIME_MANIFEST);
   // 640x360 (the record/replay test's camera): a quarter of the default's pixels to render,
   // encode, decode and search, so that the pipeline keeps up on a loaded or sanitized machine.
-  intrinsics_path_ = std::string(CUBEXR_E2E_SOURCE_DIR) + "/manifest/camera-640x360.yaml";
+  intrinsics_path_ = source_file("manifest/camera-640x360.yaml");
   // What the layer logs before it has read its configuration.
   env().set("CUBEXR_LOG_FILE", layer_log().string());
 
@@ -80,7 +86,7 @@ tools::SimRigParams DriverE2eTest::sim_params(bool camera) const {
   p.camera = camera;
   p.name = "cubexr-e2e-sim";
   p.camera_params.intrinsics_path = intrinsics_path_;
-  p.camera_params.cube_path = std::string(CUBEXR_E2E_SOURCE_DIR) + "/manifest/cube-default.json";
+  p.camera_params.cube_path = source_file("manifest/cube-default.json");
   return p;
 }
 
@@ -91,7 +97,7 @@ void DriverE2eTest::write_config(const tools::SimRig& sim, const Eigen::Isometry
     c["camera"]["source"] = sim.camera_url();
     c["camera"]["intrinsics"] = intrinsics_path_;
   }
-  c["cube_model"] = std::string(CUBEXR_E2E_SOURCE_DIR) + "/manifest/cube-default.json";
+  c["cube_model"] = source_file("manifest/cube-default.json");
   c["registration"]["reference_space"] = "STAGE";
   c["registration"]["T_S_C"] = pose_to_json(T_S_C);
   c["hand"] = "right";

@@ -48,6 +48,8 @@ struct PoseError {
 };
 PoseError pose_error(const ProbeRow& row, const Eigen::Isometry3d& expected);
 int64_t to_ns(double t_host_s);
+// A file of the source tree ("manifest/cube-default.json"), as an absolute path.
+std::string source_file(const char* relative);
 
 class DriverE2eTest : public ::testing::Test {
  protected:

@@ -2,7 +2,8 @@
 #
 #   cubexr_layer_unit_test    the lock-free handle map, the binding table, the extension plan,
 #                             CubeLayer over a fake next layer (no loader), the configuration
-#                             look-up and the log
+#                             look-up and the log, the tracker host (an absent camera, the
+#                             absence reports)
 #   cubexr_layer_entry_test   the built library through its C ABI, as the loader sees it, with a
 #                             fake chain below (negotiation, the time extension, fallbacks)
 #   cubexr_layer_loader_test  the real Khronos loader (libopenxr_loader) + the headless test
@@ -12,7 +13,8 @@
 cubexr_add_test(cubexr_layer_unit_test THREADS
   SOURCES handle_map_test.cpp binding_table_test.cpp extension_plan_test.cpp cube_layer_test.cpp
           fake_next_layer.cpp cube_hooks_test.cpp cube_profile_test.cpp
-          layer_activation_test.cpp layer_config_test.cpp
+          layer_activation_test.cpp layer_config_test.cpp layer_config_messages_test.cpp
+          tracker_host_test.cpp
   LIBS cubexr_layer_core LABELS unit)
 # layer_config_test: the documented default configuration (manifest/config-default.json) and the
 # default camera intrinsics and cube model it is checked against.

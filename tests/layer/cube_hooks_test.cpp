@@ -136,6 +136,13 @@ class CubeHooksTest : public test::LayerFixture {
     }
     return n;
   }
+  // The runtime places S at `pose` in the base space, fully tracked.
+  void runtime_places_S_at(const XrPosef& pose) {
+    g_fake.located_pose = pose;
+    g_fake.located_flags =
+        XR_SPACE_LOCATION_ORIENTATION_VALID_BIT | XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT |
+        XR_SPACE_LOCATION_POSITION_VALID_BIT | XR_SPACE_LOCATION_POSITION_TRACKED_BIT;
+  }
   XrPath current_profile() {
     auto state = xr_struct<XrInteractionProfileState>(XR_TYPE_INTERACTION_PROFILE_STATE);
     EXPECT_EQ(layer().get_current_interaction_profile(session_, p("/user/hand/right"), &state),
@@ -307,10 +314,7 @@ TEST_F(CubeHooksTest, LocatesTheCubeThroughTheRegistrationSpace) {
   cube_->snapshot.v_W_B = {1.0, 0.0, 0.0};
   // S in the base space: turned 90° about +y, 1 m up.
   const float h = std::sqrt(0.5f);
-  g_fake.located_pose = {{0.0f, h, 0.0f, h}, {0.0f, 1.0f, 0.0f}};
-  g_fake.located_flags =
-      XR_SPACE_LOCATION_ORIENTATION_VALID_BIT | XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT |
-      XR_SPACE_LOCATION_POSITION_VALID_BIT | XR_SPACE_LOCATION_POSITION_TRACKED_BIT;
+  runtime_places_S_at({{0.0f, h, 0.0f, h}, {0.0f, 1.0f, 0.0f}});
   auto velocity = xr_struct<XrSpaceVelocity>(XR_TYPE_SPACE_VELOCITY);
   auto location = xr_struct<XrSpaceLocation>(XR_TYPE_SPACE_LOCATION);
   location.next = &velocity;
@@ -399,6 +403,69 @@ TEST_F(CubeHooksTest, BoundSourcesAndTheirNames) {
       layer().get_input_source_localized_name(session_, &name_info, sizeof(buffer), &count, buffer),
       XR_SUCCESS);
   EXPECT_STREQ(buffer, "Right hand Instrumented cube Grip force");
+}
+
+// ---- without a camera (issue 19, bug 2) ---------------------------------------------------
+
+// The IMU-only cube: orientation valid and tracked, no world placement in a camera.
+tracker::PoseSnapshot imu_only_cube(const Eigen::Quaterniond& q_W_B) {
+  tracker::PoseSnapshot s = tracked_cube();
+  s.state = tracker::TrackingState::kSearching;
+  s.position_valid = s.position_tracked = false;
+  s.heading_from_camera = s.world_aligned = false;
+  s.p_W_B = {0.0, 0.0, 0.0};
+  s.set_q_W_B(q_W_B);
+  s.w_B = {0.0, 0.0, 0.5};
+  return s;
+}
+
+class CubeHooksWithoutCameraTest : public CubeHooksTest {
+ protected:
+  void SetUp() override {
+    params_.camera = false;
+    params_.p_S_without_camera = Eigen::Vector3d(0.25, 0.9, -0.3);
+    CubeHooksTest::SetUp();
+  }
+};
+
+TEST_F(CubeHooksWithoutCameraTest, TheOrientationAtTheConfiguredPlace) {
+  suggest_cube();
+  attach();
+  constexpr double kPi = 3.14159265358979323846;
+  // Tilted 30° about W's x (the IMU's world: z up).
+  cube_->snapshot =
+      imu_only_cube(Eigen::Quaterniond(Eigen::AngleAxisd(kPi / 6, Eigen::Vector3d::UnitX())));
+  ASSERT_EQ(sync(), XR_SUCCESS);
+  EXPECT_TRUE(pose_state(grip_).isActive);
+  const XrSpace grip_space = action_space(grip_, {{0, 0, 0, 1}, {0.0f, 0.0f, 0.05f}});
+  const XrSpace base = stage();
+  runtime_places_S_at({{0, 0, 0, 1}, {0, 0, 0}});  // S is the base space
+  auto velocity = xr_struct<XrSpaceVelocity>(XR_TYPE_SPACE_VELOCITY);
+  auto location = xr_struct<XrSpaceLocation>(XR_TYPE_SPACE_LOCATION);
+  location.next = &velocity;
+  ASSERT_EQ(layer().locate_space(grip_space, base, kNow, &location), XR_SUCCESS);
+  // Orientation valid and tracked; the position valid (a fixed, inferred one), never tracked.
+  EXPECT_EQ(location.locationFlags, XR_SPACE_LOCATION_ORIENTATION_VALID_BIT |
+                                        XR_SPACE_LOCATION_ORIENTATION_TRACKED_BIT |
+                                        XR_SPACE_LOCATION_POSITION_VALID_BIT);
+  // W's z is S's y, W's y is S's -z: W is S turned -90° about x, the cube then -60° about x.
+  const Eigen::Quaterniond q_S_B(Eigen::AngleAxisd(-kPi / 3, Eigen::Vector3d::UnitX()));
+  const XrQuaternionf& q = location.pose.orientation;
+  EXPECT_NEAR(std::abs(q.w * q_S_B.w() + q.x * q_S_B.x() + q.y * q_S_B.y() + q.z * q_S_B.z()),
+              1.0, 1e-6);
+  // The grip point, 5 cm along B's z from the configured place: B's z is (0, sin 60°, cos 60°).
+  EXPECT_NEAR(location.pose.position.x, 0.25f, 1e-5);
+  EXPECT_NEAR(location.pose.position.y, 0.9f + 0.05f * std::sqrt(3.0f) / 2.0f, 1e-5);
+  EXPECT_NEAR(location.pose.position.z, -0.3f + 0.025f, 1e-5);
+  // The rate is measured, the position's velocity is not.
+  EXPECT_TRUE(velocity.velocityFlags & XR_SPACE_VELOCITY_ANGULAR_VALID_BIT);
+  EXPECT_FALSE(velocity.velocityFlags & XR_SPACE_VELOCITY_LINEAR_VALID_BIT);
+
+  // Lost: nothing valid.
+  cube_->snapshot.state = tracker::TrackingState::kLost;
+  cube_->snapshot.orientation_valid = false;
+  ASSERT_EQ(layer().locate_space(grip_space, base, kNow, &location), XR_SUCCESS);
+  EXPECT_EQ(location.locationFlags, 0u);
 }
 
 }  // namespace

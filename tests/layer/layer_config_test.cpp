@@ -97,6 +97,8 @@ TEST(LayerConfigDefault, BuiltInDefaults) {
   EXPECT_FALSE(c.intrinsics.has_value());
   EXPECT_EQ(c.cube_model_path, "");
   EXPECT_EQ(c.reference_space, RegistrationSpace::kStage);
+  // Without a camera: half a metre in front of the stage origin, 1 m up (docs/configuration.md).
+  EXPECT_TRUE(c.p_S_without_camera.isApprox(Eigen::Vector3d(0, 1.0, -0.5)));
   // A camera 1 m in front of the stage origin at 1 m height, looking back at it (+z of S):
   // its optical axis is +z of S, its x (right in the image) is -x of S, its y (down) is -y.
   EXPECT_TRUE(c.T_S_C.translation().isApprox(Eigen::Vector3d(0, 1.0, -1.0)));
@@ -165,7 +167,8 @@ TEST(LayerConfigRoundTrip, EveryKeyRead) {
                 "width": 640, "height": 480.0, "fps": 60, "latency_s": 0.02 },
     "cube_model": "cube.json",
     "registration": { "reference_space": "LOCAL",
-                      "T_S_C": { "p": [0.1, 1.2, -0.8], "q": [0.70710678118, 0.70710678118, 0, 0] } },
+                      "T_S_C": { "p": [0.1, 1.2, -0.8], "q": [0.70710678118, 0.70710678118, 0, 0] },
+                      "position_without_camera": [-0.2, -0.4, -0.3] },
     "hand": "left",
     "emulated_profiles": ["/interaction_profiles/oculus/touch_controller"],
     "force": { "full_scale_n": 35.5, "press_threshold": 0.7, "release_threshold": 0.3 },
@@ -204,6 +207,7 @@ TEST(LayerConfigRoundTrip, EveryKeyRead) {
   T.linear() = Eigen::Quaterniond(s, s, 0, 0).toRotationMatrix();
   T.translation() = Eigen::Vector3d(0.1, 1.2, -0.8);
   EXPECT_TRUE(c.T_S_C.isApprox(T, 1e-9));
+  EXPECT_TRUE(c.p_S_without_camera.isApprox(Eigen::Vector3d(-0.2, -0.4, -0.3)));
 
   EXPECT_EQ(c.hand, Hand::kLeft);
   EXPECT_THAT(c.emulated_profiles,
@@ -429,6 +433,39 @@ INSTANTIATE_TEST_SUITE_P(
                   "device.discovery.extra[1]", {"the port must be a number in 1..65535"}},
         ErrorCase{"ExtraNotArray", R"({"device": {"discovery": {"extra": "10.0.0.7"}}})",
                   "device.discovery.extra", {"expected an array of addresses"}},
+        // the device: checked here, not when the tracker starts (issue 19)
+        ErrorCase{"IdElevenDigits", R"({"device": {"id": "a4cf12f0e1d"}})", "device.id",
+                  {"expected a device id of 12 hex digits", "got the string \"a4cf12f0e1d\"",
+                   "this has 11"}},
+        ErrorCase{"IdThirteenDigits", R"({"device": {"id": "a4:cf:12:f0:e1:d2:3"}})", "device.id",
+                  {"this has 13"}},
+        ErrorCase{"IdNotAHost", R"({"device": {"id": "my cube"}})", "device.id",
+                  {"an endpoint \"host[:port]\"", "'my cube' is not a host name"}},
+        ErrorCase{"IdBadAddress", R"({"device": {"id": "10.0.0.256"}})", "device.id",
+                  {"'10.0.0.256' is not an IPv4 address"}},
+        ErrorCase{"IdBadPort", R"({"device": {"id": "cube.local:70000"}})", "device.id",
+                  {"the port '70000' is not a number in 1..65535"}},
+        ErrorCase{"IdEmptyPort", R"({"device": {"id": "cube.local:"}})", "device.id",
+                  {"the port '' is not a number in 1..65535"}},
+        ErrorCase{"IdHexWithPort", R"({"device": {"id": "cafe:51730"}})", "device.id",
+                  {"hex-only text is a device id, which has 12 hex digits; this has 9"}},
+        // absurd numbers: each with the accepted range
+        ErrorCase{"CameraPositionAbsurd",
+                  R"({"registration": {"T_S_C": {"p": [1e300, 1, 0], "q": [1, 0, 0, 0]}}})",
+                  "registration.T_S_C.p[0]",
+                  {"expected a number of metres in [-100, 100] (a position in the reference "
+                   "space), got the number 1e+300"}},
+        ErrorCase{"PositionWithoutCameraAbsurd",
+                  R"({"registration": {"position_without_camera": [0, -250, 0]}})",
+                  "registration.position_without_camera[1]",
+                  {"in [-100, 100]", "got the number -250"}},
+        ErrorCase{"PositionWithoutCameraShort",
+                  R"({"registration": {"position_without_camera": [0, 1]}})",
+                  "registration.position_without_camera",
+                  {"expected an array of 3 numbers [x, y, z] in metres"}},
+        ErrorCase{"QuaternionHuge",
+                  R"({"registration": {"T_S_C": {"p": [0, 1, 0], "q": [1e300, 1e300, 0, 0]}}})",
+                  "registration.T_S_C.q", {"norm within 0.001 of 1", "got norm inf"}},
         // the camera and the files it names
         ErrorCase{"CameraWithoutIntrinsics", R"({"camera": {"source": "/dev/video0"}})",
                   "camera.intrinsics",

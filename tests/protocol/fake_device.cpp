@@ -32,7 +32,10 @@ bool reached(uint32_t a, uint32_t b) {
 }  // namespace
 
 FakeDevice::FakeDevice(const FakeDeviceParams& params)
-    : params_(params), socket_(loopback_ephemeral()), boot_id_(params.boot_id) {
+    : params_(params),
+      socket_(loopback_ephemeral()),
+      device_id_(params.device_id),
+      boot_id_(params.boot_id) {
   clock_origin_ns_ = host_now_ns();
   clock_start_us_ = params.device_time_start_us;
   thread_ = std::thread(&FakeDevice::run, this);
@@ -62,6 +65,12 @@ void FakeDevice::restart(uint32_t new_boot_id) {
   force_batch_.count = 0;
 }
 
+void FakeDevice::restart_as(uint64_t device_id, uint32_t new_boot_id) {
+  restart(new_boot_id);
+  std::lock_guard lock(mutex_);
+  device_id_ = device_id;
+}
+
 int FakeDevice::received(wire::Type type) const {
   std::lock_guard lock(mutex_);
   return received_[static_cast<uint8_t>(type)];
@@ -79,7 +88,7 @@ uint32_t FakeDevice::boot_id() const {
 
 wire::Hello FakeDevice::hello() const {
   wire::Hello hello;
-  hello.device_id = params_.device_id;
+  hello.device_id = device_id_;
   hello.boot_id = boot_id_;
   hello.category = params_.category;
   hello.state = state_;

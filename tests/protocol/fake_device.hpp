@@ -42,6 +42,9 @@ class FakeDevice {
   void set_reject_checks(bool reject) { reject_checks_ = reject; }
   // Like a rebooted simulator: unbound, sequence and clock restarted, a new boot id.
   void restart(uint32_t new_boot_id);
+  // Like another simulator started at this address after this one was killed: restarted, and
+  // answering with another device id.
+  void restart_as(uint64_t device_id, uint32_t new_boot_id);
   // A raw datagram to the bound host (or the last host that talked to us).
   void send_raw(const std::vector<uint8_t>& bytes);
   void send_error(wire::ErrorCode code, uint16_t detail, const std::string& text);
@@ -70,6 +73,7 @@ class FakeDevice {
   std::atomic<bool> duplicate_next_{false};
 
   mutable std::mutex mutex_;  // everything below
+  uint64_t device_id_;
   uint32_t boot_id_;
   int64_t clock_origin_ns_ = 0;
   uint32_t clock_start_us_ = 0;

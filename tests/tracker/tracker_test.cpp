@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <thread>
 #include <vector>
@@ -252,6 +253,49 @@ TEST(Tracker, RejectsBadSetups) {
   EXPECT_THROW(once.start(), std::logic_error);
   once.stop();
   once.stop();  // idempotent
+}
+
+// Issue 19, bug 1: a camera away for many seconds while the cube moves (an IP camera that
+// restarts). The inertial estimate has long left the truth and its position is invalid; the
+// first frames after the outage must put the cube back: the ESKF re-anchors (its covariance has
+// grown with the outage, or after reinit_after_rejections gated poses it re-initialises from
+// the camera), within a few frames and at the camera's accuracy.
+TEST(Tracker, PositionReturnsWithinAFewFramesAfterALongCameraOutage) {
+  Rig rig = make_rig(true);
+  rig.tracker->start();
+  LockStep drive(*rig.tracker, *rig.imu, rig.camera);
+  drive.run(3.0 - 1e-6, true);
+  ASSERT_EQ(rig.tracker->latest().state, TrackingState::kTracking);
+  // No cube measured for 12 s of motion (frames without a pose: the fusion sees nothing).
+  drive.run(15.0 - 1e-6, false);
+  ASSERT_EQ(rig.tracker->latest().state, TrackingState::kSearching);
+  EXPECT_FALSE(rig.tracker->latest().position_valid);
+  const uint64_t applied_before = rig.tracker->stats().camera_applied;
+
+  std::optional<double> tracked_at;
+  double worst_p_after_s = 0.0;
+  const Eigen::Isometry3d T_C_W_true = camera_T_W_C().inverse();
+  drive.run(17.0, true, [&](double t) {
+    const PoseSnapshot s = rig.tracker->latest();
+    if (!tracked_at && s.position_tracked) tracked_at = t;
+    if (tracked_at && t >= *tracked_at + 0.5) {
+      const Eigen::Isometry3d est = s.T_C_W() * s.T_W_B();
+      const Eigen::Isometry3d truth = T_C_W_true * truth_T_W_B(eased(t));
+      worst_p_after_s = std::max(worst_p_after_s, (est.translation() - truth.translation()).norm());
+    }
+  });
+  ASSERT_TRUE(tracked_at.has_value()) << "position never tracked again after the outage";
+  const TrackerStats st = rig.tracker->stats();
+  std::printf("after a 12 s outage: tracked %.0f ms after the frames returned; %llu gated, %llu "
+              "re-initialisations; worst position error from 0.5 s on %.2f mm\n",
+              (*tracked_at - 15.0) * 1e3,
+              static_cast<unsigned long long>(st.fusion.camera_rejected_gate),
+              static_cast<unsigned long long>(st.fusion.reinitialisations), worst_p_after_s * 1e3);
+  // reinit_after_rejections (8) gated frames and the next at 30 Hz: 0.3 s at worst.
+  EXPECT_LT(*tracked_at - 15.0, 0.35);
+  EXPECT_GT(st.camera_applied, applied_before + 40);
+  EXPECT_LT(worst_p_after_s, 0.006);
+  EXPECT_EQ(rig.tracker->latest().state, TrackingState::kTracking);
 }
 
 // The whole camera path: rendered frames of the cube at rest, seen by a camera pitched 20° down,

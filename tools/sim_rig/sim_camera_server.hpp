@@ -46,6 +46,7 @@ class SimCameraServer {
   SimCameraServer& operator=(const SimCameraServer&) = delete;
 
   std::string url() const { return server_->url(); }
+  uint16_t port() const { return server_->port(); }
   uint64_t frames_published() const { return server_->frames_published(); }
   // The camera's pose in the simulation's world.
   const Eigen::Isometry3d& T_C_W() const { return T_C_W_; }

@@ -17,11 +17,12 @@ SimRig::SimRig(const SimRigParams& params) {
   device.cube.grip = params.grip;
   device.cube.start_hold_s = params.start_hold_s;
   device.cube.T_B_I = model.T_B_I;  // the IMU where the cube model says it is
+  device.imu_missing = params.imu_missing;
   device_ = std::make_unique<fwhost::SimulatedDevice>(device);
   device_->start();
   if (!params.camera) return;
   try {
-    camera_ = std::make_unique<SimCameraServer>(*device_, params.camera_params);
+    start_camera(params.camera_params);
   } catch (...) {
     device_->stop();
     throw;
@@ -37,6 +38,21 @@ int64_t SimRig::stop_device() {
   // Taken before the firmware thread ends, so that a time measured from it is never short.
   const int64_t t_ns = protocol::host_now_ns();
   device_->stop();
+  return t_ns;
+}
+
+int64_t SimRig::stop_camera() {
+  const int64_t t_ns = protocol::host_now_ns();
+  camera_.reset();
+  return t_ns;
+}
+
+int64_t SimRig::start_camera(SimCameraParams params) {
+  if (params.port == 0) params.port = camera_port_;
+  camera_.reset();
+  const int64_t t_ns = protocol::host_now_ns();
+  camera_ = std::make_unique<SimCameraServer>(*device_, params);
+  camera_port_ = camera_->port();
   return t_ns;
 }
 

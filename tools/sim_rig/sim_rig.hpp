@@ -27,6 +27,8 @@ struct SimRigParams {
   std::string name = "cubexr-sim";
   bool camera = true;
   SimCameraParams camera_params;  // its intrinsics_path is required with a camera
+  // A cube whose IMU does not answer (its Hello reports the fault; no IMU samples).
+  bool imu_missing = false;
 };
 
 class SimRig {
@@ -42,12 +44,22 @@ class SimRig {
   // Stops the device (its socket stays bound until destruction); returns the host time (ns)
   // just before it stopped.
   int64_t stop_device();
+  // The camera server killed (its clients' connections closed, its port free) and started again,
+  // as a network camera that restarts: stop_camera returns the host time (ns) just before it
+  // stopped, start_camera the time just before it starts serving again (at `params`; port 0
+  // there: the port it had), so that no frame comes before either. Throws std::runtime_error as
+  // the constructor.
+  int64_t stop_camera();
+  int64_t start_camera(SimCameraParams params);
 
   // "127.0.0.1:PORT", what the layer's device.id takes.
   std::string endpoint() const;
   uint16_t port() const { return device_->port(); }
   std::string device_id_string() const { return device_->id_string(); }
+  // The device's session state (unbound, bound, streaming...), as its firmware has it.
+  wire::SessionState device_state() const { return device_->state(); }
   std::string camera_url() const { return camera_ ? camera_->url() : std::string(); }
+  uint16_t camera_port() const { return camera_port_; }
   uint64_t frames_published() const { return camera_ ? camera_->frames_published() : 0; }
 
   // The camera's pose in the simulation's world (identity without a camera).
@@ -66,6 +78,7 @@ class SimRig {
 
   std::unique_ptr<fwhost::SimulatedDevice> device_;
   std::unique_ptr<SimCameraServer> camera_;
+  uint16_t camera_port_ = 0;  // the camera's port, kept while it is stopped
 };
 
 }  // namespace cubexr::tools
