@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "tests/gui/xvfb_display.hpp"
+#include "tests/support/time_scale.hpp"
 #include "tools/child_process.hpp"
 #include "tools/puzzletime/app/level_view.hpp"
 #include "tools/puzzletime/logic/level.hpp"
@@ -87,9 +88,10 @@ class Child {
       ::waitpid(pid_, nullptr, 0);
     }
   }
-  // The exit code, or nullopt when it is still running after `timeout` (it is then killed).
+  // The exit code, or nullopt when it is still running after `timeout` (scaled:
+  // test::time_scale()).
   std::optional<int> wait(std::chrono::milliseconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
+    const auto end = std::chrono::steady_clock::now() + cubexr::test::scaled(timeout);
     while (pid_ > 0) {
       int status = 0;
       const pid_t r = ::waitpid(pid_, &status, WNOHANG);
@@ -105,10 +107,11 @@ class Child {
   void interrupt() {
     if (pid_ > 0) ::kill(pid_, SIGINT);
   }
-  // Waits until the child's stdout or stderr matches `pattern`; the first match's groups.
+  // Waits (at most `timeout`, scaled) until the child's stdout or stderr matches `pattern`; the
+  // first match's groups.
   std::optional<std::smatch> wait_for_output(const std::regex& pattern,
                                              std::chrono::milliseconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
+    const auto end = std::chrono::steady_clock::now() + cubexr::test::scaled(timeout);
     while (std::chrono::steady_clock::now() < end) {
       text_ = slurp(out_) + "\n" + slurp(err_);
       std::smatch m;

@@ -16,6 +16,7 @@
 #include "tests/gui/xvfb_display.hpp"
 #include "tests/support/temp_dir.hpp"
 #include "tests/support/text_file.hpp"
+#include "tests/support/time_scale.hpp"
 #include "tools/child_process.hpp"
 
 namespace cubexr::testing {
@@ -25,8 +26,9 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using cubexr::test::read_text;
 
+// The exit code; -1 (killed) after `timeout`, scaled (test::time_scale()).
 int wait_exit(pid_t pid, std::chrono::seconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const auto deadline = std::chrono::steady_clock::now() + cubexr::test::scaled(timeout);
   int status = 0;
   while (std::chrono::steady_clock::now() < deadline) {
     if (::waitpid(pid, &status, WNOHANG) == pid)
@@ -113,14 +115,17 @@ TEST(StudioWindowTest, ShowsTheVirtualCubeOverTheSimulatedCameraAndRecordsOnTheK
     EXPECT_TRUE(fs::exists(session / file)) << file;
   }
   EXPECT_GT(count_lines(session / "imu.csv"), 1500u);  // ~3 s at 1 kHz
-  EXPECT_GT(count_lines(session / "detections.csv"), 45u);
+  // The live camera drops the frames the detector is too late for: a slower (sanitizer) build
+  // measures fewer in the same time, hence the count divided by the time scale.
+  const auto min_frames = static_cast<std::size_t>(45.0 / cubexr::test::time_scale());
+  EXPECT_GT(count_lines(session / "detections.csv"), min_frames);
   // The camera frames it measured, saved as the tracker saw them.
-  EXPECT_GT(count_lines(session / "frames" / "times.csv"), 45u);
+  EXPECT_GT(count_lines(session / "frames" / "times.csv"), min_frames);
   std::size_t pngs = 0;
   for (const fs::directory_entry& e : fs::directory_iterator(session / "frames")) {
     pngs += e.path().extension() == ".png" ? 1 : 0;
   }
-  EXPECT_GT(pngs, 45u);
+  EXPECT_GT(pngs, min_frames);
   EXPECT_TRUE(fs::exists(dir.file("last.png")));
 }
 

@@ -18,6 +18,8 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/time_scale.hpp"
+
 extern char** environ;
 
 namespace cubexr::testing {
@@ -138,7 +140,7 @@ XvfbDisplay::~XvfbDisplay() {
 
 std::optional<std::string> XvfbDisplay::wait_for_window(const std::string& title,
                                                         std::chrono::milliseconds timeout) const {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const auto deadline = std::chrono::steady_clock::now() + cubexr::test::scaled(timeout);
   do {
     const auto [out, ok] = run("DISPLAY=" + name_ + " xdotool search --onlyvisible --name '" +
                                title + "' 2>/dev/null");

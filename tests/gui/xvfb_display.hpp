@@ -31,7 +31,8 @@ class XvfbDisplay {
   // "DISPLAY=:N", for a child's environment.
   std::string env() const { return "DISPLAY=" + name_; }
 
-  // Waits until a window whose title contains `title` is mapped; its X window id, or nullopt.
+  // Waits (at most `timeout`, scaled: test::time_scale()) until a window whose title contains
+  // `title` is mapped; its X window id, or nullopt.
   std::optional<std::string> wait_for_window(const std::string& title,
                                              std::chrono::milliseconds timeout) const;
   // The root window (or one window, by id) as BGR, also written to `png_path`. Throws

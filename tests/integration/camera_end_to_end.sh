@@ -12,8 +12,13 @@ log=$dir/sim.log
 "$cubexr" sim --id "$id" --port 0 --camera-port 0 --seconds 30 >"$log" 2>&1 &
 sim=$!
 trap 'kill $sim 2>/dev/null || true; rm -rf "$dir"' EXIT
+# Up to 5 s for the sim to print its camera's URL; the margin grows with CUBEXR_TEST_TIME_SCALE
+# (default 1; the sanitizer presets set it).
+scale=${CUBEXR_TEST_TIME_SCALE:-1}
+[[ "$scale" =~ ^[0-9]+(\.[0-9]*)?$ ]] && awk -v s="$scale" 'BEGIN { exit !(s >= 1) }' || scale=1
+polls=$(awk -v s="$scale" 'BEGIN { printf "%d", 50 * s + 0.999 }')
 url=
-for _ in $(seq 50); do
+for _ in $(seq "$polls"); do
   url=$(grep -o 'http://[^ ]*/stream.mjpg' "$log" || true)
   [[ -n "$url" ]] && break
   sleep 0.1

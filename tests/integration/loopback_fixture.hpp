@@ -12,6 +12,7 @@
 #include "core/protocol/device_client.hpp"
 #include "core/protocol/device_id.hpp"
 #include "firmware/host/simulated_device.hpp"
+#include "tests/support/time_scale.hpp"
 
 namespace cubexr::integration {
 
@@ -49,10 +50,11 @@ using namespace std::chrono_literals;
 
 // The simulated board mirrors the firmware's session state after each loop pass, and the pass
 // sends its answer before it ends: a client can hold the answer (Bound, the first sample) a
-// moment before state() says so. Waits up to `timeout` for it; true when it is `state`.
+// moment before state() says so. Waits up to `timeout` (scaled: test::time_scale()) for it; true
+// when it is `state`.
 inline bool wait_for_state(const fwhost::SimulatedDevice& device, wire::SessionState state,
                            std::chrono::milliseconds timeout = 200ms) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const auto deadline = std::chrono::steady_clock::now() + test::scaled(timeout);
   while (device.state() != state && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(1ms);
   }

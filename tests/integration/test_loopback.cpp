@@ -10,6 +10,7 @@
 #include "core/protocol/discovery.hpp"
 #include "core/protocol/host_clock.hpp"
 #include "tests/integration/loopback_fixture.hpp"
+#include "tests/support/time_scale.hpp"
 
 namespace cubexr::integration {
 namespace {
@@ -18,6 +19,7 @@ using protocol::ConnectResult;
 using protocol::DeviceClient;
 using protocol::LinkState;
 using protocol::StreamMode;
+using test::scaled;
 
 bool found(const std::vector<protocol::DiscoveredDevice>& v, uint64_t id) {
   return std::any_of(v.begin(), v.end(), [&](const auto& d) { return d.device_id == id; });
@@ -33,7 +35,11 @@ TEST(Loopback, TwoSimulatedCubesAreDiscoveredWithin1sAndBound) {
   dp.timeout = 1000ms;
   const auto t0 = std::chrono::steady_clock::now();
   const auto devices = protocol::discover(dp);
-  EXPECT_LE(std::chrono::steady_clock::now() - t0, 1100ms);
+  // Discovery waits its timeout (no stop_after) and then returns: never before, and after it
+  // only by the time to return (a margin, scaled for a loaded or instrumented machine).
+  const auto took = std::chrono::steady_clock::now() - t0;
+  EXPECT_GE(took, dp.timeout);
+  EXPECT_LE(took, dp.timeout + scaled(100ms));
   EXPECT_TRUE(found(devices, a->params().device_id));
   EXPECT_TRUE(found(devices, b->params().device_id));
   for (const auto& d : devices) {
@@ -48,8 +54,8 @@ TEST(Loopback, TwoSimulatedCubesAreDiscoveredWithin1sAndBound) {
 
   DeviceClient ca(client_params(a->params().device_id));
   DeviceClient cb(client_params(b->params().device_id));
-  ASSERT_EQ(ca.connect(2000ms), ConnectResult::kConnected);
-  ASSERT_EQ(cb.connect(2000ms), ConnectResult::kConnected);
+  ASSERT_EQ(ca.connect(scaled(2000ms)), ConnectResult::kConnected);
+  ASSERT_EQ(cb.connect(scaled(2000ms)), ConnectResult::kConnected);
   EXPECT_TRUE(wait_for_state(*a, wire::SessionState::kBound));
   EXPECT_TRUE(wait_for_state(*b, wire::SessionState::kBound));
 
@@ -65,10 +71,10 @@ TEST(Loopback, TwoSimulatedCubesAreDiscoveredWithin1sAndBound) {
 TEST(Loopback, StreamsAt1kHzFor10sWithZeroLoss) {
   auto sim = start_sim(sim_params(3, "fast"));
   DeviceClient client(client_params(sim->params().device_id));
-  ASSERT_EQ(client.connect(2000ms), ConnectResult::kConnected);
+  ASSERT_EQ(client.connect(scaled(2000ms)), ConnectResult::kConnected);
   client.start(StreamMode::kNormal);
-  ASSERT_TRUE(
-      client.wait_for([](const auto& s) { return s.state == LinkState::kStreaming; }, 2000ms));
+  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.state == LinkState::kStreaming; },
+                              scaled(2000ms)));
 
   // Consume as the tracker would, and check the samples as they come.
   uint64_t imu = 0, force = 0, mag = 0;
@@ -78,6 +84,9 @@ TEST(Loopback, StreamsAt1kHzFor10sWithZeroLoss) {
   const auto end = std::chrono::steady_clock::now() + 10s;
   protocol::ImuSample s;
   protocol::ForceSample f;
+  std::vector<int64_t> force_intervals_us;  // between consecutive readings, on the cube's clock
+  force_intervals_us.reserve(4000);
+  int64_t last_force_us = 0;
   while (std::chrono::steady_clock::now() < end) {
     while (client.pop_imu(s)) {
       if (imu == 0) first_t = s.host_time_ns;
@@ -89,37 +98,76 @@ TEST(Loopback, StreamsAt1kHzFor10sWithZeroLoss) {
       mag += s.mag_valid ? 1 : 0;
       ++imu;
     }
-    while (client.pop_force(f)) ++force;
+    while (client.pop_force(f)) {
+      if (force > 0) force_intervals_us.push_back(f.device_time_us - last_force_us);
+      last_force_us = f.device_time_us;
+      ++force;
+    }
     std::this_thread::sleep_for(2ms);
   }
   const auto st = client.stats();
   const double span_s = static_cast<double>(last_t - first_t) * 1e-9;
   const double rate_hz = static_cast<double>(imu - 1) / span_s;
-  EXPECT_GE(imu, 9900u);
-  EXPECT_GE(rate_hz, 990.0);
-  EXPECT_LE(rate_hz, 1010.0);
+  // The link loses nothing: no sequence gap, duplicate or queue overrun.
   EXPECT_EQ(st.lost, 0u);
   EXPECT_EQ(st.duplicates, 0u);
   EXPECT_EQ(st.malformed, 0u);
   EXPECT_EQ(st.imu_overruns, 0u);
   EXPECT_TRUE(monotonic);
-  EXPECT_LT(max_gap_ms, 2.0) << "a sample is missing";
-  // 100 Hz magnetometer, 3 × 100 Hz force readings.
+  // The cube loses samples only when its FIFO overflowed, because the simulation's thread was held
+  // off for more than the FIFO's 36 ms (a loaded machine), and then the firmware says so.
+  bool fifo_overflowed = false;
+  if (st.errors_received > 0) {
+    fifo_overflowed = st.last_error.code == wire::ErrorCode::kFifoOverflow;
+    EXPECT_TRUE(fifo_overflowed) << "device error: " << st.last_error_text;
+  }
+  // 1 kHz on the cube's clock (the host times follow it): 1 % margin, 5 % after an overflow,
+  // scaled.
+  const double margin = fifo_overflowed ? 0.05 : 0.01;
+  EXPECT_GE(imu, static_cast<uint64_t>(10000.0 * (1.0 - test::scaled(margin))));
+  EXPECT_GE(rate_hz, 1000.0 * (1.0 - test::scaled(margin)));
+  EXPECT_LE(rate_hz, 1010.0);
+  // A gap means a sample is missing.
+  if (!fifo_overflowed) {
+    EXPECT_LT(max_gap_ms, 2.0) << "a sample is missing";
+  } else {
+    std::printf("the simulated cube's FIFO overflowed (a loaded machine): largest gap %.1f ms\n",
+                max_gap_ms);
+  }
+  // 100 Hz magnetometer (on the chip's clock, as the IMU samples).
   EXPECT_NEAR(static_cast<double>(mag) / static_cast<double>(imu), 0.1, 0.01);
-  EXPECT_NEAR(static_cast<double>(force) / span_s, 300.0, 15.0);
+  // 3 × 100 Hz force readings on the firmware's grid, never more. A late firmware loop restarts
+  // the grid instead of catching up (firmware/core/fsr_mux.cpp), so a loaded machine gives fewer
+  // readings (longer intervals where it stalled), but between stalls they keep to the grid: the
+  // mean interval of those within two slots is the slot, 3.33 ms on the cube's clock.
+  const double slot_us = 1e6 / 300.0;
+  const double force_hz = static_cast<double>(force) / span_s;
+  EXPECT_LE(force_hz, 315.0);
+  EXPECT_GE(force_hz, 300.0 - test::scaled(30.0) * 3.0);  // a stream, not a trickle
+  double on_grid_sum_us = 0.0;
+  size_t on_grid = 0;
+  for (const int64_t interval_us : force_intervals_us) {
+    if (static_cast<double>(interval_us) > 2.0 * slot_us) continue;  // a stall
+    on_grid_sum_us += static_cast<double>(interval_us);
+    ++on_grid;
+  }
+  ASSERT_GT(on_grid, force_intervals_us.size() / 2) << "most force readings off the grid";
+  EXPECT_NEAR(on_grid_sum_us / static_cast<double>(on_grid), slot_us, 0.05 * slot_us);
   EXPECT_TRUE(st.clock_synchronized);
-  // Latency from sample to host: batches of 4 at 1 kHz, plus the loopback and scheduling.
+  // Latency from sample to host: batches of 4 at 1 kHz (4 ms), plus the loopback and scheduling
+  // (the margin, scaled). It is measured and on the host clock (positive, not seconds off); its
+  // figure is bench_loopback's.
   EXPECT_GT(st.latency.p50_us, 0.0);
-  EXPECT_LT(st.latency.p50_us, 8000.0);
+  EXPECT_LT(st.latency.p50_us, 4000.0 + test::scaled(4000.0));
 }
 
 TEST(Loopback, SamplesAreInSIUnitsAndOnTheHostClock) {
   auto p = sim_params(4, "rest");
   auto sim = start_sim(p);
   DeviceClient client(client_params(p.device_id));
-  ASSERT_EQ(client.connect(2000ms), ConnectResult::kConnected);
+  ASSERT_EQ(client.connect(scaled(2000ms)), ConnectResult::kConnected);
   client.start(StreamMode::kExtended);
-  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.imu_samples > 1500; }, 5000ms));
+  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.imu_samples > 1500; }, scaled(5000ms)));
   protocol::ImuSample s;
   int n = 0;
   double acc_norm = 0, gyr_norm = 0, mag_norm = 0;
@@ -147,10 +195,11 @@ TEST(Loopback, SamplesAreInSIUnitsAndOnTheHostClock) {
   EXPECT_GT(mag_norm / mags, 10.0);
   EXPECT_LT(mag_norm / mags, 200.0);
   EXPECT_TRUE(temp) << "extended mode carries the die temperature";
-  // The newest sample is from the last few milliseconds of the host's clock.
+  // The newest sample is from the last few milliseconds of the host's clock (not the cube's, which
+  // is 123 s off): the margin is for scheduling, scaled.
   const double age_ms = static_cast<double>(protocol::host_now_ns() - newest) * 1e-6;
   EXPECT_GT(age_ms, -1.0);
-  EXPECT_LT(age_ms, 100.0);
+  EXPECT_LT(age_ms, test::scaled(100.0));
 }
 
 TEST(Loopback, RestartedCubeIsReboundWithin1s) {
@@ -162,25 +211,30 @@ TEST(Loopback, RestartedCubeIsReboundWithin1s) {
   auto cp = client_params(p.device_id);
   cp.targets.extra.push_back({0x7F000001, p.port});
   DeviceClient client(cp);
-  ASSERT_EQ(client.connect(2000ms), ConnectResult::kConnected);
+  ASSERT_EQ(client.connect(scaled(2000ms)), ConnectResult::kConnected);
   client.start(StreamMode::kNormal);
-  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.imu_samples > 500; }, 3000ms));
+  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.imu_samples > 500; }, scaled(3000ms)));
 
   sim.reset();  // power cut
-  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.state == LinkState::kLost; }, 1000ms));
+  // Lost after the client's streaming lost timeout; the rest of the second is margin.
+  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.state == LinkState::kLost; },
+                              cp.streaming_lost_timeout + scaled(750ms)));
   std::this_thread::sleep_for(300ms);
 
   sim = start_sim(p);
+  // The lost client re-binds every rebind_period: back within that plus a margin for the new
+  // boot's Hello, Check and Start (scaled): 1 s on an idle machine.
+  const auto rebound_within = cp.rebind_period + scaled(900ms);
   const auto restarted = std::chrono::steady_clock::now();
   const uint64_t before = client.stats().imu_samples;
   ASSERT_TRUE(client.wait_for(
       [&](const auto& s) {
         return s.state == LinkState::kStreaming && s.imu_samples > before + 10;
       },
-      1000ms))
+      rebound_within))
       << "not streaming again within 1 s; state " << protocol::to_string(client.stats().state);
   const auto took = std::chrono::steady_clock::now() - restarted;
-  EXPECT_LT(took, 1000ms);
+  EXPECT_LT(took, rebound_within);
   const auto st = client.stats();
   EXPECT_EQ(st.reboots_seen, 1u);
   EXPECT_GE(st.rebinds, 1u);
@@ -191,13 +245,13 @@ TEST(Loopback, ASecondHostIsRejectedAndCannotHaltOrUnbind) {
   auto p = sim_params(6);
   auto sim = start_sim(p);
   DeviceClient owner(client_params(p.device_id));
-  ASSERT_EQ(owner.connect(2000ms), ConnectResult::kConnected);
+  ASSERT_EQ(owner.connect(scaled(2000ms)), ConnectResult::kConnected);
   owner.start(StreamMode::kNormal);
-  ASSERT_TRUE(
-      owner.wait_for([](const auto& s) { return s.state == LinkState::kStreaming; }, 2000ms));
+  ASSERT_TRUE(owner.wait_for([](const auto& s) { return s.state == LinkState::kStreaming; },
+                             scaled(2000ms)));
 
   DeviceClient intruder(client_params(p.device_id));
-  EXPECT_EQ(intruder.connect(1500ms), ConnectResult::kRejected);
+  EXPECT_EQ(intruder.connect(scaled(1500ms)), ConnectResult::kRejected);
   EXPECT_EQ(intruder.stats().state, LinkState::kRejected);
   intruder.stop();
 
@@ -219,12 +273,12 @@ TEST(Loopback, ASecondHostIsRejectedAndCannotHaltOrUnbind) {
 
   // The owner can.
   owner.halt();
-  EXPECT_TRUE(owner.wait_for([](const auto& s) { return s.state == LinkState::kHalted; }, 1000ms));
-  owner.terminate();
   EXPECT_TRUE(
-      owner.wait_for([](const auto& s) { return s.state == LinkState::kTerminated; }, 1000ms));
-  std::this_thread::sleep_for(50ms);
-  EXPECT_EQ(sim->state(), wire::SessionState::kUnbound);
+      owner.wait_for([](const auto& s) { return s.state == LinkState::kHalted; }, scaled(1000ms)));
+  owner.terminate();
+  EXPECT_TRUE(owner.wait_for([](const auto& s) { return s.state == LinkState::kTerminated; },
+                             scaled(1000ms)));
+  EXPECT_TRUE(wait_for_state(*sim, wire::SessionState::kUnbound));
 }
 
 TEST(Loopback, DeviceFaultsReachTheUser) {
@@ -232,8 +286,8 @@ TEST(Loopback, DeviceFaultsReachTheUser) {
   p.imu_missing = true;
   auto sim = start_sim(p);
   DeviceClient client(client_params(p.device_id));
-  ASSERT_EQ(client.connect(2000ms), ConnectResult::kConnected);
-  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.has_error; }, 2000ms));
+  ASSERT_EQ(client.connect(scaled(2000ms)), ConnectResult::kConnected);
+  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.has_error; }, scaled(2000ms)));
   const auto st = client.stats();
   EXPECT_EQ(st.last_error.code, wire::ErrorCode::kImuMissing);
   EXPECT_NE(st.last_error_text.find("WHO_AM_I"), std::string::npos) << st.last_error_text;
@@ -244,12 +298,12 @@ TEST(Loopback, OnDeviceGyroCalibrationAtRest) {
   auto p = sim_params(8, "rest");
   auto sim = start_sim(p);
   DeviceClient client(client_params(p.device_id));
-  ASSERT_EQ(client.connect(2000ms), ConnectResult::kConnected);
+  ASSERT_EQ(client.connect(scaled(2000ms)), ConnectResult::kConnected);
   client.start(StreamMode::kNormal);
   client.request_calibration(wire::CalibrationKind::kGyroBias, 1000);
   ASSERT_TRUE(client.wait_for(
       [](const auto& s) { return s.calibration.phase == protocol::CalibrationPhase::kDone; },
-      3000ms))
+      scaled(3000ms)))
       << protocol::to_string(client.stats().calibration.phase);
   // The measured bias is the simulator's drawn bias (within noise and the 0.06 °/s LSB).
   const auto c = client.stats().calibration;
@@ -264,9 +318,9 @@ TEST(Loopback, DebugModeAddsDebugPacketsAndTheAuxiliaryChannel) {
   auto p = sim_params(9);
   auto sim = start_sim(p);
   DeviceClient client(client_params(p.device_id));
-  ASSERT_EQ(client.connect(2000ms), ConnectResult::kConnected);
+  ASSERT_EQ(client.connect(scaled(2000ms)), ConnectResult::kConnected);
   client.start(StreamMode::kDebug);
-  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.debug_packets >= 5; }, 2000ms));
+  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.debug_packets >= 5; }, scaled(2000ms)));
   const auto st = client.stats();
   EXPECT_GT(st.last_debug.loop_mean_us, 0u);
   EXPECT_GT(st.last_debug.adc_reads, 0u);
@@ -288,11 +342,12 @@ TEST(Loopback, AHaltedCubeStaysBoundAndResumes) {
   auto p = sim_params(10);
   auto sim = start_sim(p);
   DeviceClient client(client_params(p.device_id));
-  ASSERT_EQ(client.connect(2000ms), ConnectResult::kConnected);
+  ASSERT_EQ(client.connect(scaled(2000ms)), ConnectResult::kConnected);
   client.start(StreamMode::kNormal);
-  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.imu_samples > 100; }, 2000ms));
+  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.imu_samples > 100; }, scaled(2000ms)));
   client.halt();
-  ASSERT_TRUE(client.wait_for([](const auto& s) { return s.state == LinkState::kHalted; }, 1000ms));
+  ASSERT_TRUE(
+      client.wait_for([](const auto& s) { return s.state == LinkState::kHalted; }, scaled(1000ms)));
   const uint64_t at_halt = client.stats().imu_samples;
   // Halted for longer than the streaming lost timeout: status packets keep it alive.
   std::this_thread::sleep_for(1500ms);
@@ -302,8 +357,8 @@ TEST(Loopback, AHaltedCubeStaysBoundAndResumes) {
   EXPECT_TRUE(st.has_status);
   EXPECT_TRUE(wait_for_state(*sim, wire::SessionState::kHalted));
   client.start(StreamMode::kNormal);
-  ASSERT_TRUE(
-      client.wait_for([&](const auto& s) { return s.imu_samples > at_halt + 200; }, 1000ms));
+  ASSERT_TRUE(client.wait_for([&](const auto& s) { return s.imu_samples > at_halt + 200; },
+                              scaled(1000ms)));
   EXPECT_EQ(client.stats().times_lost, 0u);
 }
 

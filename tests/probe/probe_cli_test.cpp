@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/time_scale.hpp"
 #include "tools/child_process.hpp"
 
 extern char** environ;
@@ -36,10 +37,21 @@ constexpr const char* kSimpleProfile = "/interaction_profiles/khr/simple_control
 constexpr double kPoseTolerance = 1e-4;
 
 struct RunParams {
-  std::chrono::milliseconds timeout{20000};                // then SIGKILL and fail
-  std::optional<std::chrono::milliseconds> sigterm_after;  // send SIGTERM after this long
+  std::chrono::milliseconds timeout{20000};  // scaled (test::time_scale()); then SIGKILL and fail
+  // Send SIGTERM once stdout holds this many sample lines (the run is under way, whatever the
+  // machine's speed).
+  std::optional<std::size_t> sigterm_after_samples;
   bool json_output = true;  // stdout must be JSON lines (not for --help)
 };
+
+// The sample lines ("t": ...) written so far to `path`.
+std::size_t count_sample_lines(const std::string& path) {
+  std::ifstream in(path);
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);)
+    n += line.find("\"t\":") != std::string::npos ? 1 : 0;
+  return n;
+}
 
 struct ProbeRun {
   int exit_code = -1;  // -1: killed by a signal
@@ -112,18 +124,20 @@ ProbeRun run_probe(const std::vector<std::string>& args, const Env& env = {},
   }
   int status = 0;
   bool termed = false;
+  const std::chrono::milliseconds timeout = cubexr::test::scaled(params.timeout);
   for (;;) {
     const pid_t done = waitpid(pid, &status, WNOHANG);
     if (done == pid) break;
     const auto elapsed = std::chrono::steady_clock::now() - start;
-    if (params.sigterm_after && !termed && elapsed >= *params.sigterm_after) {
+    if (params.sigterm_after_samples && !termed &&
+        count_sample_lines(out_path) >= *params.sigterm_after_samples) {
       kill(pid, SIGTERM);
       termed = true;
     }
-    if (elapsed >= params.timeout) {
+    if (elapsed >= timeout) {
       kill(pid, SIGKILL);
       waitpid(pid, &status, 0);
-      ADD_FAILURE() << "cubexr-probe did not finish within " << params.timeout.count() << " ms";
+      ADD_FAILURE() << "cubexr-probe did not finish within " << timeout.count() << " ms";
       break;
     }
     std::this_thread::sleep_for(5ms);
@@ -267,9 +281,14 @@ TEST(ProbeCli, SelectFollowsTheRuntimesToggle) {
   }
   EXPECT_TRUE(seen_true);
   EXPECT_TRUE(seen_false);
-  // 40 lines at 50 Hz span 0.8 s: 7 or 8 toggles; allow for a slow machine.
+  // 40 lines at 50 Hz span 0.8 s: 7 or 8 toggles; allow for a slow machine. At most one toggle per
+  // 100 ms of the lines' own span (which a slow machine stretches), plus the ends.
+  const double span_s =
+      static_cast<double>(r.samples.back()["t"].asInt64() - r.samples.front()["t"].asInt64()) *
+      1e-9;
   EXPECT_GE(changes, 4) << describe(r);
-  EXPECT_LE(changes, 10) << describe(r);
+  EXPECT_LE(changes, static_cast<int>(span_s / 0.100) + 2) << "span " << span_s << " s\n"
+                                                           << describe(r);
 }
 
 TEST(ProbeCli, ZeroTimeRuntimeStillGivesIncreasingTime) {
@@ -291,26 +310,30 @@ TEST(ProbeCli, ZeroTimeRuntimeStillGivesIncreasingTime) {
     expect_vec(s["pose"]["p"], {0.2, 1.2, -0.3}, kPoseTolerance, "grip p");
     EXPECT_EQ(s["profile"].asString(), kSimpleProfile);
   }
-  // Paced at --rate by the probe itself: 9 intervals of 20 ms.
+  // Paced at --rate by the probe itself: 9 intervals of 20 ms, never shorter (the probe does not
+  // burst); longer only by a late frame (the margin, scaled).
   const double span_s =
       static_cast<double>(r.samples.back()["t"].asInt64() - r.samples.front()["t"].asInt64()) *
       1e-9;
   EXPECT_GT(span_s, 9 * 0.015) << describe(r);
-  EXPECT_LT(span_s, 9 * 0.040) << describe(r);
+  EXPECT_LT(span_s, 9 * (0.020 + cubexr::test::scaled(0.020))) << describe(r);
   EXPECT_NE(r.err.find("xrBeginFrame refused"), std::string::npos) << r.err;
 }
 
 TEST(ProbeCli, DurationEndsTheRun) {
   const ProbeRun r = run_probe({"--duration", "0.5", "--rate", "20"});
   ASSERT_EQ(r.exit_code, 0) << describe(r);
+  // 0.5 s at 20 Hz: 10 lines, at most one per period (no bursts); fewer only when frames come late.
   EXPECT_GE(r.samples.size(), 7u) << describe(r);
   EXPECT_LE(r.samples.size(), 12u) << describe(r);
-  EXPECT_LT(r.elapsed, 5000ms);
+  // It ran its duration, and then ended: start-up and shutdown are the margin (scaled).
+  EXPECT_GE(r.elapsed, 500ms);
+  EXPECT_LT(r.elapsed, cubexr::test::scaled(5000ms));
 }
 
 TEST(ProbeCli, SigtermEndsTheRunCleanly) {
   RunParams params;
-  params.sigterm_after = 600ms;
+  params.sigterm_after_samples = 3;
   const ProbeRun r = run_probe({"--rate", "20"}, {}, params);
   ASSERT_EQ(r.exit_code, 0) << describe(r);
   EXPECT_GE(r.samples.size(), 3u) << describe(r);

@@ -6,6 +6,7 @@
 #include "core/protocol/discovery.hpp"
 #include "core/protocol/endpoint.hpp"
 #include "tests/protocol/fake_device.hpp"
+#include "tests/support/time_scale.hpp"
 
 namespace cubexr::protocol {
 namespace {
@@ -87,7 +88,39 @@ TEST(Discovery, StopsEarlyAfterNDevices) {
   const auto start = std::chrono::steady_clock::now();
   const auto devices = discover(params);
   EXPECT_EQ(devices.size(), 1u);
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(1000));
+  // It returned on the answer, before its timeout (which it would otherwise wait in full).
+  EXPECT_LT(std::chrono::steady_clock::now() - start, params.timeout);
+}
+
+// Two cubes answering with one id (issue 19): both answers are kept and the id is named once,
+// with both addresses; a single answer per id is no duplicate.
+TEST(Discovery, NamesAnIdThatAnswersFromTwoAddresses) {
+  FakeDevice first;
+  FakeDevice second;  // the same default id
+  FakeDeviceParams other_params;
+  other_params.device_id = 0x0000ADF00003;
+  FakeDevice other(other_params);
+  const auto devices = discover(only({first.endpoint(), second.endpoint(), other.endpoint()}, 300));
+  ASSERT_EQ(devices.size(), 3u);
+  const std::vector<DuplicateId> duplicates = duplicate_ids(devices);
+  ASSERT_EQ(duplicates.size(), 1u);
+  EXPECT_EQ(duplicates[0].device_id, 0xA4CF12F0E1D2u);
+  ASSERT_EQ(duplicates[0].endpoints.size(), 2u);
+  EXPECT_NE(duplicates[0].endpoints[0], duplicates[0].endpoints[1]);
+  for (const fw::Endpoint& e : duplicates[0].endpoints) {
+    EXPECT_TRUE(e == first.endpoint() || e == second.endpoint()) << to_string(e);
+  }
+  EXPECT_TRUE(duplicate_ids({devices[0], devices[0]}).empty());  // one address, twice
+}
+
+TEST(DiscoveryTargets, AreDescribedForTheLog) {
+  DiscoveryTargets targets;
+  targets.extra = {fw::Endpoint{0x0A000007, 51730}};
+  EXPECT_EQ(describe_targets(targets),
+            "interface broadcasts, 255.255.255.255:51730, 127.0.0.1:51730-51745, 10.0.0.7:51730");
+  DiscoveryTargets none;
+  none.interface_broadcasts = none.limited_broadcast = none.loopback_ports = false;
+  EXPECT_EQ(describe_targets(none), "nowhere");
 }
 
 TEST(Discovery, ReturnsAtTheTimeoutWhenNobodyAnswers) {
@@ -96,8 +129,9 @@ TEST(Discovery, ReturnsAtTheTimeoutWhenNobodyAnswers) {
   const auto devices = discover(only({nobody.local_endpoint()}, 200));
   const auto elapsed = std::chrono::steady_clock::now() - start;
   EXPECT_TRUE(devices.empty());
+  // Not before its timeout; after it only by the time to return (the margin, scaled).
   EXPECT_GE(elapsed, std::chrono::milliseconds(195));
-  EXPECT_LT(elapsed, std::chrono::milliseconds(600));
+  EXPECT_LT(elapsed, std::chrono::milliseconds(200) + test::scaled(std::chrono::milliseconds(400)));
 }
 
 }  // namespace

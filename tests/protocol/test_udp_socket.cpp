@@ -9,6 +9,7 @@
 #include "core/protocol/endpoint.hpp"
 #include "core/protocol/network_interfaces.hpp"
 #include "core/protocol/udp_socket.hpp"
+#include "tests/support/time_scale.hpp"
 
 namespace cubexr::protocol {
 namespace {
@@ -50,8 +51,9 @@ TEST(UdpSocket, ReceiveTimesOut) {
       socket.receive(buffer, sizeof(buffer), nullptr, std::chrono::milliseconds(50));
   const auto elapsed = std::chrono::steady_clock::now() - start;
   EXPECT_EQ(result.status, ReceiveStatus::kTimeout);
+  // Not before the timeout; after it only by the time to return (the margin, scaled).
   EXPECT_GE(elapsed, std::chrono::milliseconds(45));
-  EXPECT_LT(elapsed, std::chrono::milliseconds(500));
+  EXPECT_LT(elapsed, std::chrono::milliseconds(50) + test::scaled(std::chrono::milliseconds(450)));
   // The HAL form never blocks.
   EXPECT_EQ(socket.receive(buffer, sizeof(buffer), nullptr), 0u);
 }

@@ -21,6 +21,7 @@
 #include "driver/loader_interfaces.hpp"
 #include "tests/support/loader_info.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/time_scale.hpp"
 #include "tests/support/xr_struct.hpp"
 
 // Debian's loader 1.0.20 leaks a few objects per xrCreateInstance (seen under the asan preset,
@@ -477,15 +478,21 @@ TEST_F(RuntimeThroughLoader, FrameLoopKeepsCallOrderAndHostClockTime) {
   XrTime previous = 0;
   const auto start = std::chrono::steady_clock::now();
   constexpr int kFrames = 20;
+  // The call's own time on a loaded machine, scaled.
+  const auto call_margin_ns = static_cast<XrTime>(cubexr::test::scaled(20'000'000.0));
   for (int i = 0; i < kFrames; ++i) {
     XrFrameState fs = xr_struct<XrFrameState>(XR_TYPE_FRAME_STATE);
     const XrTime before = c.now();
     ASSERT_EQ(XR_SUCCESS, xrWaitFrame(c.session, nullptr, &fs));
+    const XrTime after = c.now();
     EXPECT_EQ(5'000'000, fs.predictedDisplayPeriod);
     EXPECT_FALSE(fs.shouldRender);  // headless: nothing to render into
-    // Predicted from the host clock: in the future, by at most about two periods.
+    // Predicted from the host clock: in the future, by at most two periods from when the runtime
+    // read the clock (a margin for the call's own time, scaled); xrWaitFrame returns at the
+    // frame's start, one period before its display, never early.
     EXPECT_GT(fs.predictedDisplayTime, before);
-    EXPECT_LT(fs.predictedDisplayTime, before + 3 * fs.predictedDisplayPeriod);
+    EXPECT_LT(fs.predictedDisplayTime, before + 2 * fs.predictedDisplayPeriod + call_margin_ns);
+    EXPECT_GE(after, fs.predictedDisplayTime - fs.predictedDisplayPeriod);
     EXPECT_GT(fs.predictedDisplayTime, previous);
     previous = fs.predictedDisplayTime;
     ASSERT_EQ(XR_SUCCESS, xrBeginFrame(c.session, nullptr));
@@ -547,7 +554,10 @@ TEST_F(RuntimeThroughLoader, TimespecConversionFollowsTheHostClock) {
   const XrTime before = c.now();
   ASSERT_EQ(XR_SUCCESS, xrWaitFrame(c.session, nullptr, &fs));
   EXPECT_GT(fs.predictedDisplayTime, before);
-  EXPECT_LT(fs.predictedDisplayTime, before + 100'000'000);
+  // Two periods at most from the runtime's own clock reading; the margin is scaled.
+  EXPECT_LT(fs.predictedDisplayTime,
+            before + 2 * fs.predictedDisplayPeriod +
+                static_cast<XrTime>(cubexr::test::scaled(80'000'000.0)));
 }
 
 TEST_F(RuntimeThroughLoader, PathsAreValidatedAndRoundTrip) {

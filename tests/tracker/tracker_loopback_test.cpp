@@ -14,20 +14,17 @@
 #include "core/protocol/host_clock.hpp"
 #include "core/tracker/tracker.hpp"
 #include "firmware/host/simulated_device.hpp"
+#include "tests/support/time_scale.hpp"
 
 namespace cubexr::tracker {
 namespace {
 
 using namespace std::chrono_literals;
 
+// Waits up to `timeout`, scaled (test::time_scale()): a margin, not what the code decides.
 template <typename Predicate>
 bool wait_until(const Predicate& predicate, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (predicate()) return true;
-    std::this_thread::sleep_for(2ms);
-  }
-  return predicate();
+  return test::eventually(predicate, timeout);
 }
 
 TEST(TrackerLoopback, SimulatedCubeWithoutCameraGivesOrientationOnlyAndIsLostWhenItStops) {
@@ -65,10 +62,11 @@ TEST(TrackerLoopback, SimulatedCubeWithoutCameraGivesOrientationOnlyAndIsLostWhe
   EXPECT_FALSE(s.position_tracked);
   EXPECT_FALSE(s.world_aligned);
   EXPECT_FALSE(s.heading_from_camera);
-  // On the host clock: the newest sample is recent.
+  // On the host clock (not the cube's, 123 s off): the newest sample is recent (the margin, for
+  // the tracker's poll and scheduling, scaled).
   const double age_ms = static_cast<double>(protocol::host_now_ns() - s.t_ns) * 1e-6;
   EXPECT_GT(age_ms, -5.0);
-  EXPECT_LT(age_ms, 200.0);
+  EXPECT_LT(age_ms, test::scaled(200.0));
   // Gravity: the cube rests upright (sim W: gravity -z); the IMU-only orientation's up axis in B
   // agrees with the truth within the uncalibrated accelerometer's offsets (±80 mg: 4.6°).
   const Eigen::Quaterniond q_true = device->cube().truth(0.0).q_W_B;

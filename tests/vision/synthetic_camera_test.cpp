@@ -124,12 +124,20 @@ TEST(SyntheticCamera, PacedReaderThatFallsBehindGetsTheNewestFrame) {
   ASSERT_TRUE(camera.read(frame));
   const uint64_t first = frame.index;
   const uint64_t skipped_before = camera.skipped();
+  const int64_t first_t_ns = frame.t_host_ns;
   std::this_thread::sleep_for(std::chrono::milliseconds(105));  // 10 more frames exposed meanwhile
+  const int64_t read_ns = protocol::host_now_ns();
   ASSERT_TRUE(camera.read(frame));
   EXPECT_GE(frame.index, first + 10);
   EXPECT_EQ(camera.skipped() - skipped_before, frame.index - first - 1);
-  // Its stamp is its exposure, not the time it was read: about a frame period ago, not 100 ms.
-  EXPECT_LE(protocol::host_now_ns() - frame.t_host_ns, 50'000'000);
+  // It is the newest frame exposed when the read began (within a frame period before it), and its
+  // stamp is its exposure on the 100 Hz grid, not the time it was read (rendering takes a while,
+  // longer in a sanitizer build): no wall-clock margin.
+  constexpr int64_t kPeriodNs = 10'000'000;
+  EXPECT_GE(frame.t_host_ns, read_ns - kPeriodNs);
+  EXPECT_LE(frame.t_host_ns, protocol::host_now_ns());
+  EXPECT_NEAR(static_cast<double>(frame.t_host_ns - first_t_ns),
+              static_cast<double>(frame.index - first) * kPeriodNs, 1000.0);
 }
 
 TEST(SyntheticCamera, RejectsBadParams) {
