@@ -84,9 +84,6 @@ TEST(Loopback, StreamsAt1kHzFor10sWithZeroLoss) {
   const auto end = std::chrono::steady_clock::now() + 10s;
   protocol::ImuSample s;
   protocol::ForceSample f;
-  std::vector<int64_t> force_intervals_us;  // between consecutive readings, on the cube's clock
-  force_intervals_us.reserve(4000);
-  int64_t last_force_us = 0;
   while (std::chrono::steady_clock::now() < end) {
     while (client.pop_imu(s)) {
       if (imu == 0) first_t = s.host_time_ns;
@@ -98,11 +95,7 @@ TEST(Loopback, StreamsAt1kHzFor10sWithZeroLoss) {
       mag += s.mag_valid ? 1 : 0;
       ++imu;
     }
-    while (client.pop_force(f)) {
-      if (force > 0) force_intervals_us.push_back(f.device_time_us - last_force_us);
-      last_force_us = f.device_time_us;
-      ++force;
-    }
+    while (client.pop_force(f)) ++force;
     std::this_thread::sleep_for(2ms);
   }
   const auto st = client.stats();
@@ -137,22 +130,12 @@ TEST(Loopback, StreamsAt1kHzFor10sWithZeroLoss) {
   // 100 Hz magnetometer (on the chip's clock, as the IMU samples).
   EXPECT_NEAR(static_cast<double>(mag) / static_cast<double>(imu), 0.1, 0.01);
   // 3 × 100 Hz force readings on the firmware's grid, never more. A late firmware loop restarts
-  // the grid instead of catching up (firmware/core/fsr_mux.cpp), so a loaded machine gives fewer
-  // readings (longer intervals where it stalled), but between stalls they keep to the grid: the
-  // mean interval of those within two slots is the slot, 3.33 ms on the cube's clock.
-  const double slot_us = 1e6 / 300.0;
+  // the grid instead of catching up (firmware/core/fsr_mux.cpp, its timing is tested on a fake
+  // clock in tests/firmware), so how many fewer a loaded machine gives is the load's: here only a
+  // stream, not a trickle.
   const double force_hz = static_cast<double>(force) / span_s;
   EXPECT_LE(force_hz, 315.0);
-  EXPECT_GE(force_hz, 300.0 - test::scaled(30.0) * 3.0);  // a stream, not a trickle
-  double on_grid_sum_us = 0.0;
-  size_t on_grid = 0;
-  for (const int64_t interval_us : force_intervals_us) {
-    if (static_cast<double>(interval_us) > 2.0 * slot_us) continue;  // a stall
-    on_grid_sum_us += static_cast<double>(interval_us);
-    ++on_grid;
-  }
-  ASSERT_GT(on_grid, force_intervals_us.size() / 2) << "most force readings off the grid";
-  EXPECT_NEAR(on_grid_sum_us / static_cast<double>(on_grid), slot_us, 0.05 * slot_us);
+  EXPECT_GE(force_hz, 300.0 - test::scaled(90.0));
   EXPECT_TRUE(st.clock_synchronized);
   // Latency from sample to host: batches of 4 at 1 kHz (4 ms), plus the loopback and scheduling
   // (the margin, scaled). It is measured and on the host clock (positive, not seconds off); its
