@@ -157,7 +157,10 @@ TEST_F(DriverE2eTest, AnotherCubeAtTheConfiguredCubesAddressIsNotBound) {
   write_config_json(config);
   const std::string address = sim->endpoint();
 
-  auto probe = start_probe({"--rate", "20", "--duration", "10"});
+  // 10 s: 3 s bound, 3 s with the other cube, then the configured cube again for as long again
+  // as a sanitizer's slower re-bind takes (the margin below), scaled.
+  const std::string duration_s = std::to_string(8.0 + test::scaled(2.0));
+  auto probe = start_probe({"--rate", "20", "--duration", duration_s});
   std::this_thread::sleep_for(3s);
   // Its simulator killed; another cube's started at its address.
   sim->stop_device();
@@ -172,7 +175,7 @@ TEST_F(DriverE2eTest, AnotherCubeAtTheConfiguredCubesAddressIsNotBound) {
   sim.reset();
   const double t_back = now_s();  // before: the cube may be bound while the rig is being built
   sim = std::make_unique<tools::SimRig>(params);
-  const ProbeResult r = probe->wait(40s);
+  const ProbeResult r = probe->wait(40s + std::chrono::seconds(static_cast<int>(test::scaled(10.0))));
   ASSERT_EQ(r.exit_code, 0) << describe(r);
 
   EXPECT_EQ(other_state, wire::SessionState::kUnbound) << "the layer bound the other cube";

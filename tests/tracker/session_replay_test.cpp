@@ -355,7 +355,9 @@ TEST(SessionRecorder, StopsAtTheFirstWriteErrorAndLeavesASessionTheReplayReads) 
   } catch (const SessionFormatError& e) {
     EXPECT_THAT(e.what(), testing::HasSubstr(*error));
   }
-  EXPECT_EQ(disk->appends_after_failure(), 0u) << "the recorder wrote on after the first error";
+  // The recorder writes from two threads (the files' writer and the frames'): the one that did not
+  // fail may have had one write under way when the other failed, and stops after it.
+  EXPECT_LE(disk->appends_after_failure(), 1u) << "the recorder wrote on after the first error";
   EXPECT_FALSE(fs::exists(dir / ".space-reserve"));
 
   // Every CSV ends at a complete row, and session.json counts the rows the files hold.
