@@ -52,6 +52,11 @@ target_link_libraries(bench_tracker PRIVATE cubexr_tracker cubexr_protocol)
 target_compile_definitions(bench_tracker PRIVATE CUBEXR_CLI="$<TARGET_FILE:cubexr>")
 add_dependencies(bench_tracker cubexr)
 cubexr_warnings(bench_tracker)
+#   build/release/bench/bench_prediction [--seeds N] [--seconds S]  the pose at the display time vs
+#   constant velocity, markdown (issue 14)
+add_executable(bench_prediction bench_prediction.cpp)
+target_link_libraries(bench_prediction PRIVATE cubexr_tracker cubexr_sim)
+cubexr_warnings(bench_prediction)
 
 # --- OpenXR layer (issue 6) ---
 #   build/release/bench/bench_layer [--frames N] [--rounds R]  the layer's added ns per frame, markdown

@@ -443,8 +443,8 @@ std::string resolve_camera_source(const Reader& reader, const std::string& sourc
 void read_camera(const Object& root, LayerConfig& config) {
   const Reader& reader = root.reader();
   const Object camera(reader, root.find("camera"), "camera",
-                      {"source", "intrinsics", "width", "height", "fps", "latency_s"},
-                      "source, intrinsics, width, height, fps, latency_s");
+                      {"source", "intrinsics", "width", "height", "fps", "latency_s", "exposure_ms", "gain"},
+                      "source, intrinsics, width, height, fps, latency_s, exposure_ms, gain");
   std::string source = config.camera_source;
   camera.read_string("source", source,
                      "a camera: \"/dev/video0\", \"0\", \"http://HOST:PORT/stream.mjpg\", "
@@ -457,6 +457,16 @@ void read_camera(const Object& root, LayerConfig& config) {
       static_cast<int>(camera.read_integer("height", options.height, 0, 16384, "pixels"));
   camera.read_number("fps", options.fps, 0.0, 1000.0, "frames per second");
   camera.read_number("latency_s", options.latency_s, 0.0, 1.0, "seconds");
+  // -1 (the default) keeps the camera's automatic exposure / its gain; the range's lower end
+  // admits it.
+  camera.read_number("exposure_ms", options.exposure_ms, -1.0, 1000.0,
+                     "milliseconds (-1: automatic)");
+  if (options.exposure_ms != -1.0 && options.exposure_ms < 0.05) {
+    reader.fail_message(camera.key_path("exposure_ms"),
+                        "expected -1 (automatic) or a manual exposure of 0.05 to 1000 ms, got " +
+                            format_number(options.exposure_ms));
+  }
+  camera.read_number("gain", options.gain, -1.0, 1.0e6, "the camera's gain units (-1: as it is)");
 
   std::string intrinsics;
   camera.read_string("intrinsics", intrinsics,
@@ -821,6 +831,8 @@ Json::Value layer_config_to_json(const LayerConfig& c) {
   camera["height"] = c.camera_options.height;
   camera["fps"] = c.camera_options.fps;
   camera["latency_s"] = c.camera_options.latency_s;
+  camera["exposure_ms"] = c.camera_options.exposure_ms;
+  camera["gain"] = c.camera_options.gain;
 
   root["cube_model"] = c.cube_model_path;
   root["registration"]["reference_space"] = to_string(c.reference_space);

@@ -76,7 +76,7 @@ struct LayerConfig {
 
   // camera.source: a vision::open_frame_source spec; empty = no camera (orientation only).
   std::string camera_source;
-  // camera.width, height, fps, latency_s; the rest keeps CameraOptions' defaults.
+  // camera.width, height, fps, latency_s, exposure_ms, gain; the rest keeps CameraOptions' defaults.
   vision::CameraOptions camera_options;
   // camera.intrinsics, loaded (set whenever the key names a file; required with a camera).
   std::string intrinsics_path;  // absolute; "" = none

@@ -2,6 +2,7 @@
 # the lock-free pose snapshot the OpenXR layer reads.
 add_library(cubexr_tracker STATIC
   pose_snapshot.cpp
+  motion_extrapolation.cpp
   sample_source.cpp
   camera_input.cpp
   tracker_core.cpp

@@ -164,6 +164,8 @@ void DetectorCameraInput::on_failure(const std::string& problem, bool was_open) 
 
 void DetectorCameraInput::on_open() {
   core_log().debug("tracker: camera {}: opened ({})", opener_.name, source_->describe());
+  const std::string warning = source_->warning();
+  if (!warning.empty()) core_log().warn("tracker: camera {}: {}", opener_.name, warning);
   awaiting_first_frame_ = true;
   index_offset_ = next_index_;
   std::lock_guard lock(mutex_);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/tracker/motion_extrapolation.hpp"
+
 namespace cubexr::tracker {
 
 const char* to_string(TrackingState state) {
@@ -37,6 +39,10 @@ void PoseSnapshot::set_q_W_B(const Eigen::Quaterniond& q) { q_W_B = {q.w(), q.x(
 void PoseSnapshot::set_p_W_B(const Eigen::Vector3d& p) { p_W_B = {p.x(), p.y(), p.z()}; }
 void PoseSnapshot::set_v_W_B(const Eigen::Vector3d& v) { v_W_B = {v.x(), v.y(), v.z()}; }
 void PoseSnapshot::set_w_B(const Eigen::Vector3d& w) { w_B = {w.x(), w.y(), w.z()}; }
+void PoseSnapshot::set_a_W_B(const Eigen::Vector3d& a) { a_W_B = {a.x(), a.y(), a.z()}; }
+void PoseSnapshot::set_alpha_B(const Eigen::Vector3d& alpha) {
+  alpha_B = {alpha.x(), alpha.y(), alpha.z()};
+}
 
 void PoseSnapshot::set_T_C_W(const Eigen::Isometry3d& T) {
   const Eigen::Quaterniond q(T.rotation());
@@ -49,15 +55,24 @@ PoseSnapshot predict(const PoseSnapshot& snapshot, int64_t t_ns, double max_hori
   out.t_ns = t_ns;
   const double horizon = std::max(0.0, max_horizon_s);
   const double dt = std::clamp(static_cast<double>(t_ns - snapshot.t_ns) * 1e-9, -horizon, horizon);
+  const double tau_a = snapshot.acceleration_persistence_s;
+  const double tau_alpha = snapshot.angular_acceleration_persistence_s;
   if (snapshot.orientation_valid) {
-    const Eigen::Vector3d rot = snapshot.w_B_vec() * dt;
+    // Over a fraction of a second the body rate's direction barely turns: one rotation vector.
+    const Eigen::Vector3d rot =
+        snapshot.w_B_vec() * dt + snapshot.alpha_B_vec() * fading_displacement(dt, tau_alpha);
     const double angle = rot.norm();
     if (angle > 0.0) {
       const Eigen::Quaterniond dq(Eigen::AngleAxisd(angle, rot / angle));
       out.set_q_W_B((snapshot.q_W_B_quat() * dq).normalized());
     }
+    out.set_w_B(snapshot.w_B_vec() + snapshot.alpha_B_vec() * fading_velocity(dt, tau_alpha));
   }
-  if (snapshot.position_valid) out.set_p_W_B(snapshot.p_W_B_vec() + snapshot.v_W_B_vec() * dt);
+  if (snapshot.position_valid) {
+    out.set_p_W_B(snapshot.p_W_B_vec() + snapshot.v_W_B_vec() * dt +
+                  snapshot.a_W_B_vec() * fading_displacement(dt, tau_a));
+    out.set_v_W_B(snapshot.v_W_B_vec() + snapshot.a_W_B_vec() * fading_velocity(dt, tau_a));
+  }
   return out;
 }
 

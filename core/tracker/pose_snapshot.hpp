@@ -52,6 +52,12 @@ struct PoseSnapshot {
   std::array<double, 3> p_W_B{0.0, 0.0, 0.0};
   std::array<double, 3> v_W_B{0.0, 0.0, 0.0};  // m/s, in W
   std::array<double, 3> w_B{0.0, 0.0, 0.0};    // rad/s, in B
+  // The accelerations, for the prediction (motion_extrapolation.hpp): they fade with these
+  // persistence times; 0 (or zero accelerations) predicts at constant velocity.
+  std::array<double, 3> a_W_B{0.0, 0.0, 0.0};      // m/s², in W
+  std::array<double, 3> alpha_B{0.0, 0.0, 0.0};    // rad/s², in B
+  double acceleration_persistence_s = 0.0;
+  double angular_acceleration_persistence_s = 0.0;
   // 1-sigma, largest axis (0 when the source has no covariance: the IMU-only orientation).
   double position_sigma_m = 0.0;
   double orientation_sigma_rad = 0.0;
@@ -76,12 +82,16 @@ struct PoseSnapshot {
   Eigen::Vector3d p_W_B_vec() const { return {p_W_B[0], p_W_B[1], p_W_B[2]}; }
   Eigen::Vector3d v_W_B_vec() const { return {v_W_B[0], v_W_B[1], v_W_B[2]}; }
   Eigen::Vector3d w_B_vec() const { return {w_B[0], w_B[1], w_B[2]}; }
+  Eigen::Vector3d a_W_B_vec() const { return {a_W_B[0], a_W_B[1], a_W_B[2]}; }
+  Eigen::Vector3d alpha_B_vec() const { return {alpha_B[0], alpha_B[1], alpha_B[2]}; }
   Eigen::Isometry3d T_W_B() const;
   Eigen::Isometry3d T_C_W() const;
   void set_q_W_B(const Eigen::Quaterniond& q);
   void set_p_W_B(const Eigen::Vector3d& p);
   void set_v_W_B(const Eigen::Vector3d& v);
   void set_w_B(const Eigen::Vector3d& w);
+  void set_a_W_B(const Eigen::Vector3d& a);
+  void set_alpha_B(const Eigen::Vector3d& alpha);
   void set_T_C_W(const Eigen::Isometry3d& T_C_W);
 };
 static_assert(std::is_trivially_copyable_v<PoseSnapshot>);
@@ -96,11 +106,14 @@ inline Eigen::Quaterniond heading_about_z(const Eigen::Quaterniond& q_W_B) {
   return Eigen::Quaterniond(q_W_B.w() / norm, 0.0, 0.0, q_W_B.z() / norm);
 }
 
-// The snapshot extrapolated to t_ns with constant velocities: q(t) = q ⊗ exp(w_B Δt) (the body
-// rate turns B about its own axes), p(t) = p + v Δt; t_ns becomes the requested time, flags and
-// sigmas are kept. |Δt| is clamped to max_horizon_s: beyond a tenth of a second a hand's motion
-// is no longer a constant velocity, and a stale snapshot must not fly away. The position is
-// left alone while it is not valid.
+// The snapshot extrapolated to t_ns with its velocities and fading accelerations
+// (motion_extrapolation.hpp): q(t) = q ⊗ exp(w_B Δt + α_B D(Δt, τ_α)) (the body rate turns B
+// about its own axes), p(t) = p + v Δt + a_W D(Δt, τ_a), D the fading displacement; the
+// velocities move on by the accelerations' fading integral. With zero persistence times (or
+// accelerations) that is constant velocity. t_ns becomes the requested time, flags and sigmas
+// are kept. |Δt| is clamped to max_horizon_s: beyond a tenth of a second a hand's motion is
+// not predictable, and a stale snapshot must not fly away. The position is left alone while it
+// is not valid.
 PoseSnapshot predict(const PoseSnapshot& snapshot, int64_t t_ns, double max_horizon_s = 0.1);
 
 // The cube in the camera frame at t_ns (predict, then T_C_W T_W_B): the detector's tracking

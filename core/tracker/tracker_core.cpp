@@ -40,6 +40,7 @@ TrackerCore::TrackerCore(const TrackerParams& params, const vision::CubeModel& m
       q_I_B_(Eigen::Quaterniond(model.T_B_I.rotation()).conjugate().normalized()),
       R_B_I_(model.T_B_I.rotation()),
       rest_(params.rest),
+      acceleration_(params.extrapolation, model.T_B_I.rotation(), model.T_B_I.translation()),
       alignment_(model.T_B_I, params.alignment),
       grip_(params.grip) {
   auto require = [](bool ok, const char* what) {
@@ -118,6 +119,7 @@ void TrackerCore::add_imu(protocol::ImuSample sample) {
       attitude_updates_ = 0;
       // The restarted filter's heading starts anew: an offset to the old one means nothing.
       heading_reference_ = HeadingReference::kNone;
+      acceleration_.reset();
     } else if (dt_s > 0.0) {
       if (rest_.update(gyr, acc, dt_s) && params_.rest_gyro_bias) {
         update_rest_gyro_bias(sample.host_time_ns);
@@ -137,6 +139,7 @@ void TrackerCore::add_imu(protocol::ImuSample sample) {
   f.has_mag = sample.mag_valid;
   if (sample.mag_valid) f.mag_uT = Eigen::Vector3d(sample.mag_uT[0], sample.mag_uT[1], sample.mag_uT[2]);
   fusion_->add_imu(f);
+  acceleration_.add(sample.host_time_ns, gyr, acc);
   if (!have_imu_ || sample.host_time_ns > last_imu_ns_) last_imu_ns_ = sample.host_time_ns;
   last_gyr_ = gyr;
   have_imu_ = true;
@@ -278,6 +281,12 @@ PoseSnapshot TrackerCore::snapshot(protocol::LinkState link) {
     s.set_p_W_B(fused.p_W_M);
     s.set_v_W_B(fused.v_W_M);
     s.set_w_B(fused.w_M_rad_s);
+    if (params_.extrapolation.enabled) {
+      s.set_a_W_B(acceleration_.linear_acceleration_W(fused.q_W_M));
+      s.set_alpha_B(acceleration_.angular_acceleration_B());
+      s.acceleration_persistence_s = params_.extrapolation.acceleration_persistence_s;
+      s.angular_acceleration_persistence_s = params_.extrapolation.angular_acceleration_persistence_s;
+    }
     s.position_sigma_m = fused.position_sigma_m;
     s.orientation_sigma_rad = fused.orientation_sigma_rad;
     s.last_camera_exposure_ns = fused.last_camera_exposure_ns;

@@ -32,6 +32,7 @@
 #include "core/protocol/device_client.hpp"
 #include "core/protocol/samples.hpp"
 #include "core/tracker/camera_input.hpp"
+#include "core/tracker/motion_extrapolation.hpp"
 #include "core/tracker/pose_snapshot.hpp"
 #include "core/tracker/tracker_types.hpp"
 #include "core/vision/cube_model.hpp"
@@ -95,6 +96,7 @@ class TrackerCore {
   std::unique_ptr<fusion::PoseFusion> fusion_;
   std::unique_ptr<imu::AttitudeFilter> attitude_;
   imu::RestDetector rest_;
+  AccelerationEstimator acceleration_;
   fusion::WorldAlignment alignment_;
   force::GripForce grip_;
   std::optional<imu::ImuCalibration> calibration_;

@@ -11,6 +11,7 @@
 #include "core/imu/rest_detector.hpp"
 #include "core/protocol/device_client.hpp"
 #include "core/tracker/camera_input.hpp"
+#include "core/tracker/motion_extrapolation.hpp"
 #include "core/tracker/pose_snapshot.hpp"
 
 namespace cubexr::tracker {
@@ -64,8 +65,10 @@ struct TrackerParams {
   double poll_period_s = 0.01;
   // A snapshot after at most this many IMU samples (while catching up after a stall).
   int max_samples_per_publish = 16;
-  // predict(): the extrapolation horizon (pose_snapshot.hpp).
+  // predict(): the extrapolation horizon (pose_snapshot.hpp) and the accelerations it uses
+  // (motion_extrapolation.hpp; enabled false: constant velocity).
   double predict_horizon_s = 0.1;
+  MotionExtrapolationParams extrapolation;
 
   static imu::RestDetector::Params default_rest() {
     imu::RestDetector::Params p;

@@ -26,6 +26,7 @@ add_library(cubexr_vision STATIC
   # frames: V4L2, network, files, folders; the MJPEG server; intrinsics calibration
   frame_source.cpp
   capture_frame_source.cpp
+  exposure_control.cpp
   image_folder_source.cpp
   mjpeg_server.cpp
   camera_calibration.cpp

@@ -93,14 +93,21 @@ void CaptureFrameSource::apply_v4l2_options() {
   if (options_.height > 0) capture_.set(cv::CAP_PROP_FRAME_HEIGHT, options_.height);
   if (options_.fps > 0) capture_.set(cv::CAP_PROP_FPS, options_.fps);
   if (options_.buffer_size > 0) capture_.set(cv::CAP_PROP_BUFFERSIZE, options_.buffer_size);
-  // OpenCV's V4L2 backend passes CAP_PROP_AUTO_EXPOSURE to V4L2_CID_EXPOSURE_AUTO:
-  // 1 = manual, 3 = aperture priority (automatic).
-  if (options_.exposure >= 0) {
-    capture_.set(cv::CAP_PROP_AUTO_EXPOSURE, 1);
-    capture_.set(cv::CAP_PROP_EXPOSURE, options_.exposure);
+  // OpenCV's V4L2 backend passes CAP_PROP_AUTO_EXPOSURE to V4L2_CID_EXPOSURE_AUTO and
+  // CAP_PROP_EXPOSURE to exposure_time_absolute unscaled (exposure_control.hpp).
+  if (options_.exposure_ms >= 0) {
+    capture_.set(cv::CAP_PROP_AUTO_EXPOSURE, kV4l2ExposureManual);
+    capture_.set(cv::CAP_PROP_EXPOSURE, options_.exposure_ms * kV4l2ExposureUnitsPerMs);
   } else {
-    capture_.set(cv::CAP_PROP_AUTO_EXPOSURE, 3);
+    capture_.set(cv::CAP_PROP_AUTO_EXPOSURE, kV4l2ExposureAperturePriority);
   }
+  if (options_.gain >= 0) capture_.set(cv::CAP_PROP_GAIN, options_.gain);
+  // Read back: a camera that ignores a control keeps its own value without an error.
+  ExposureReadback got;
+  got.auto_mode = capture_.get(cv::CAP_PROP_AUTO_EXPOSURE);
+  got.exposure_units = capture_.get(cv::CAP_PROP_EXPOSURE);
+  got.gain = capture_.get(cv::CAP_PROP_GAIN);
+  exposure_ = evaluate_exposure(options_, got);
 }
 
 bool CaptureFrameSource::read(Frame& frame) {
@@ -144,7 +151,9 @@ std::string CaptureFrameSource::describe() const {
     std::snprintf(rate, sizeof rate, "@%g", fps);
     text += rate;
   }
-  if (kind_ == CaptureKind::kV4l2) text += " " + fourcc_text(capture_.get(cv::CAP_PROP_FOURCC));
+  if (kind_ == CaptureKind::kV4l2) {
+    text += " " + fourcc_text(capture_.get(cv::CAP_PROP_FOURCC)) + ", " + exposure_.text;
+  }
   if (kind_ == CaptureKind::kVideoFile) {
     const double count = capture_.get(cv::CAP_PROP_FRAME_COUNT);
     if (count > 0) text += " (" + std::to_string(static_cast<long long>(count)) + " frames)";

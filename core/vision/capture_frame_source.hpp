@@ -8,6 +8,7 @@
 #include <opencv2/videoio.hpp>
 #include <string>
 
+#include "core/vision/exposure_control.hpp"
 #include "core/vision/frame_source.hpp"
 
 namespace cubexr::vision {
@@ -23,6 +24,7 @@ class CaptureFrameSource final : public FrameSource {
   bool read(Frame& frame) override;
   std::string describe() const override;
   std::string error() const override { return error_; }
+  std::string warning() const override { return exposure_.honoured ? std::string() : exposure_.text; }
 
  private:
   void apply_v4l2_options();
@@ -34,6 +36,7 @@ class CaptureFrameSource final : public FrameSource {
   int64_t t_open_ns_ = 0;
   uint64_t next_index_ = 0;
   std::string error_;
+  ExposureState exposure_;  // V4L2: what the camera took of the exposure asked
 };
 
 }  // namespace cubexr::vision

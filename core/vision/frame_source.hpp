@@ -26,13 +26,19 @@ class FrameSource {
   virtual bool read(Frame& frame) = 0;
   virtual std::string describe() const = 0;  // "v4l2:/dev/video0 1280x720@30 MJPG"
   virtual std::string error() const { return {}; }
+  // What the user should know about how the source runs, once it is open ("" if nothing): e.g.
+  // a camera that ignores the exposure it was asked for.
+  virtual std::string warning() const { return {}; }
 };
 
 struct CameraOptions {
   int width = 0, height = 0;  // 0: the device's default
   double fps = 0;             // 0: the device's default
   bool mjpg = true;           // set FOURCC MJPG before size and fps (V4L2)
-  double exposure = -1;       // device units; < 0: automatic
+  // Exposure time (V4L2): < 0 the camera's automatic exposure; > 0 manual, milliseconds. A short
+  // exposure (2-4 ms) keeps a moving cube sharp; `gain` brightens it again (exposure_control.hpp).
+  double exposure_ms = -1;
+  double gain = -1;           // V4L2 gain in the device's units; < 0: as the camera has it
   int buffer_size = 1;        // frames queued in the driver (1-2 cut latency)
   // Capture-to-exposure latency subtracted from the arrival time, seconds.
   double latency_s = 0.0;

@@ -164,7 +164,8 @@ TEST(LayerConfigRoundTrip, EveryKeyRead) {
                                "loopback_ports": false, "device_port": 40000,
                                "extra": ["10.0.0.7:51730", "192.168.1.255"] } },
     "camera": { "source": "http://127.0.0.1:8090/stream.mjpg", "intrinsics": "cam.yaml",
-                "width": 640, "height": 480.0, "fps": 60, "latency_s": 0.02 },
+                "width": 640, "height": 480.0, "fps": 60, "latency_s": 0.02,
+                "exposure_ms": 2.5, "gain": 96 },
     "cube_model": "cube.json",
     "registration": { "reference_space": "LOCAL",
                       "T_S_C": { "p": [0.1, 1.2, -0.8], "q": [0.70710678118, 0.70710678118, 0, 0] },
@@ -193,6 +194,8 @@ TEST(LayerConfigRoundTrip, EveryKeyRead) {
   EXPECT_EQ(c.camera_options.height, 480);
   EXPECT_EQ(c.camera_options.fps, 60.0);
   EXPECT_EQ(c.camera_options.latency_s, 0.02);
+  EXPECT_EQ(c.camera_options.exposure_ms, 2.5);
+  EXPECT_EQ(c.camera_options.gain, 96.0);
   EXPECT_EQ(c.intrinsics_path, dir.file("cam.yaml"));
   ASSERT_TRUE(c.intrinsics.has_value());
   EXPECT_EQ(c.intrinsics->width, 640);
@@ -399,6 +402,12 @@ INSTANTIATE_TEST_SUITE_P(
                   "device.discovery.device_port", {"in [1, 65535]", "got the number 70000"}},
         ErrorCase{"LatencyNegative", R"({"camera": {"latency_s": -0.01}})", "camera.latency_s",
                   {"seconds in [0, 1]"}},
+        ErrorCase{"ExposureZero", R"({"camera": {"exposure_ms": 0}})", "camera.exposure_ms",
+                  {"expected -1 (automatic) or a manual exposure of 0.05 to 1000 ms, got 0"}},
+        ErrorCase{"ExposureTooLong", R"({"camera": {"exposure_ms": 5000}})", "camera.exposure_ms",
+                  {"milliseconds (-1: automatic) in [-1, 1000]"}},
+        ErrorCase{"GainText", R"({"camera": {"gain": "high"}})", "camera.gain",
+                  {"the camera's gain units (-1: as it is)"}},
         ErrorCase{"TrackingTimeoutZero", R"({"tracker": {"tracking_timeout_s": 0}})",
                   "tracker.tracking_timeout_s", {"(0, 10]"}},
         ErrorCase{"InertialBelowTracking",

@@ -89,6 +89,20 @@ TEST(JsonLineWriter, EveryKeyOfAFullSample) {
     EXPECT_TRUE(v["active"][k].asBool()) << k;
 }
 
+TEST(JsonLineWriter, AheadOnlyWhenAsked) {
+  EXPECT_FALSE(JsonLineWriter::to_json(full_sample()).isMember("ahead"));
+  ProbeSample s = full_sample();
+  s.ahead = ProbeSample::Ahead{s.t_ns + 40'000'000, s.t_host_s + 0.04,
+                               PoseSample{std::array<double, 3>{0.21, 1.2, -0.3}, std::nullopt}};
+  const Json::Value v = JsonLineWriter::to_json(s);
+  EXPECT_EQ(v["ahead"]["t"].asInt64(), 1234567890163456789);
+  EXPECT_NEAR(v["ahead"]["t_host_s"].asDouble(), 98765.4721, 1e-6);
+  EXPECT_DOUBLE_EQ(v["ahead"]["pose"]["p"][0].asDouble(), 0.21);
+  EXPECT_TRUE(v["ahead"]["pose"]["q"].isNull());
+  s.ahead->grip.reset();
+  EXPECT_TRUE(JsonLineWriter::to_json(s)["ahead"]["pose"].isNull());
+}
+
 TEST(JsonLineWriter, InvalidAndInactiveAreNull) {
   const Json::Value v = JsonLineWriter::to_json(ProbeSample{});
   for (const char* k : {"profile", "pose", "aim", "squeeze", "force", "click", "select"}) {

@@ -31,17 +31,19 @@ TEST(ProbeOptions, Defaults) {
   EXPECT_DOUBLE_EQ(o.duration_s, 0.0);
   EXPECT_EQ(o.frames, 0u);
   EXPECT_EQ(o.log_level, "info");
+  EXPECT_DOUBLE_EQ(o.ahead_ms, 0.0);
 }
 
 TEST(ProbeOptions, EveryOption) {
   const ProbeOptions o = parse({"--hand", "left", "--space", "LOCAL", "--rate", "25", "--duration",
-                                "1.5", "--frames", "7", "--log-level", "debug"});
+                                "1.5", "--frames", "7", "--log-level", "debug", "--ahead-ms", "40"});
   EXPECT_EQ(o.hand, Hand::kLeft);
   EXPECT_EQ(o.space, BaseSpace::kLocal);
   EXPECT_DOUBLE_EQ(o.rate_hz, 25.0);
   EXPECT_DOUBLE_EQ(o.duration_s, 1.5);
   EXPECT_EQ(o.frames, 7u);
   EXPECT_EQ(o.log_level, "debug");
+  EXPECT_DOUBLE_EQ(o.ahead_ms, 40.0);
 }
 
 TEST(ProbeOptions, NamesIgnoreCase) {
@@ -56,6 +58,7 @@ TEST(ProbeOptions, BadValuesAreParseErrors) {
       {"--rate", "-3"},     {"--rate", "5000"},      {"--frames", "0"},
       {"--frames", "-1"},   {"--frames", "x"},       {"--frames", "99999999999999999999999"},
       {"--duration", "0"},  {"--log-level", "loud"}, {"--no-such-option"},
+      {"--ahead-ms", "-5"}, {"--ahead-ms", "2000"},
       {"positional"}};
   for (const auto& args : bad) {
     EXPECT_THROW(parse(args), CLI::ParseError) << args[0] << (args.size() > 1 ? " " + args[1] : "");

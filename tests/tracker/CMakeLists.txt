@@ -3,7 +3,7 @@
 # tracker over loopback UDP.
 cubexr_add_test(cubexr_tracker_test THREADS
   SOURCES seqlock_test.cpp pose_snapshot_test.cpp world_alignment_test.cpp tracker_test.cpp
-          imu_only_test.cpp camera_input_test.cpp
+          imu_only_test.cpp camera_input_test.cpp motion_extrapolation_test.cpp
   LIBS cubexr_tracker cubexr_sim_camera LABELS unit)
 # Session files, recording and deterministic replay.
 cubexr_add_test(cubexr_session_test THREADS

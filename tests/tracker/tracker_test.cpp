@@ -117,10 +117,14 @@ TEST(Tracker, StatesThroughStartOcclusionLimitReacquisitionAndDeviceLoss) {
   const Eigen::Isometry3d truth_last = T_C_W_true * truth_T_W_B(eased(7.0));
   EXPECT_LT((prediction->translation() - truth_last.translation()).norm(), 0.02);
 
-  // predict() extrapolates the latest snapshot.
+  // predict() extrapolates the latest snapshot with its velocity and fading acceleration.
   const PoseSnapshot now = rig.tracker->latest();
   const PoseSnapshot ahead = rig.tracker->predict(now.t_ns + 20'000'000);
-  EXPECT_TRUE(ahead.p_W_B_vec().isApprox(now.p_W_B_vec() + 0.02 * now.v_W_B_vec(), 1e-9));
+  EXPECT_GT(now.acceleration_persistence_s, 0.0);
+  EXPECT_TRUE(ahead.p_W_B_vec().isApprox(
+      now.p_W_B_vec() + 0.02 * now.v_W_B_vec() +
+          fading_displacement(0.02, now.acceleration_persistence_s) * now.a_W_B_vec(),
+      1e-9));
 
   // The device goes away: the next snapshot says lost, every flag false.
   rig.imu->set_state(protocol::LinkState::kLost);

@@ -62,6 +62,7 @@ cubexr_add_test(cubexr_vision_pose_test
 cubexr_add_test(cubexr_vision_sources_test THREADS
   SOURCES
     frame_source_test.cpp
+    exposure_control_test.cpp
     mjpeg_server_test.cpp
     camera_calibration_test.cpp
     synthetic_board_views.cpp

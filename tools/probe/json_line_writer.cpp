@@ -63,6 +63,12 @@ Json::Value JsonLineWriter::to_json(const ProbeSample& s) {
   active["force"] = s.active.force;
   active["click"] = s.active.click;
   active["select"] = s.active.select;
+  if (s.ahead) {
+    Json::Value& ahead = v["ahead"];
+    ahead["t"] = Json::Value(static_cast<Json::Int64>(s.ahead->t_ns));
+    ahead["t_host_s"] = s.ahead->t_host_s;
+    ahead["pose"] = pose_or_null(s.ahead->grip);
+  }
   return v;
 }
 

@@ -15,7 +15,9 @@ constexpr const char* kOutputHelp = R"(Output (stdout, one JSON object per line)
    "velocity": {"linear": [vx, vy, vz] m/s or null, "angular": [wx, wy, wz] rad/s or null},
    "squeeze": float or null when inactive, "force": float or null,
    "click": bool or null, "select": bool or null,
-   "active": {"grip", "aim", "squeeze", "force", "click", "select"}}
+   "active": {"grip", "aim", "squeeze", "force", "click", "select"},
+   "ahead": with --ahead-ms, {"t": XrTime, "t_host_s": s, "pose": the grip located at t + ahead,
+            same form} (absent without it)}
   Quaternions are Hamilton, unit norm, written w, x, y, z (scalar first, unlike XrQuaternionf).
   "p" or "q" alone is null when OpenXR reports it not valid; "pose" is null when neither is.
   Velocities are the grip's, in the base space, as XrSpaceVelocity reports them.
@@ -56,6 +58,10 @@ void add_probe_options(CLI::App& app, ProbeOptions& options) {
       ->check(CLI::Range(0.001, 1000.0));
   app.add_option("--duration", options.duration_s, "seconds to run (default: until SIGINT/SIGTERM)")
       ->check(CLI::Range(0.001, 1e9));
+  app.add_option("--ahead-ms", options.ahead_ms,
+                 "also locate the grip this many ms past each sample's time (\"ahead\"), as an "
+                 "application predicting its display time")
+      ->check(CLI::Range(0.0, 1000.0));
   app.add_option("--frames", options.frames, "stop after N sample lines (default: no limit)")
       ->check(kPositiveInteger);
   app.add_option("--log-level", options.log_level, "stderr diagnostics level (default info)")

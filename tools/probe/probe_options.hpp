@@ -17,6 +17,9 @@ struct ProbeOptions {
   double rate_hz = 10.0;                // --rate: JSON lines per second
   double duration_s = 0.0;              // --duration: 0 runs until SIGINT/SIGTERM
   uint64_t frames = 0;                  // --frames: sample lines to print, 0 for no limit
+  // --ahead-ms: also locate the grip this far past each sample's time ("ahead"), as an
+  // application predicting its display time does; 0: not.
+  double ahead_ms = 0.0;
   std::string log_level = "info";       // --log-level: spdlog level of the stderr diagnostics
   // --without-cube-layer: do not set CUBEXR_LAYER_ENABLE. By default the probe sets it (when it
   // is unset) so that the installed implicit cubexr layer loads; CUBEXR_LAYER_DISABLE still wins.

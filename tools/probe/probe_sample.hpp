@@ -45,6 +45,13 @@ struct ProbeSample {
   std::optional<bool> click;                     // /input/squeeze/click
   std::optional<bool> select;                    // /input/select/click
   ActiveFlags active;
+  // --ahead-ms: the grip located that far past t_ns.
+  struct Ahead {
+    int64_t t_ns = 0;
+    double t_host_s = 0.0;
+    std::optional<PoseSample> grip;
+  };
+  std::optional<Ahead> ahead;
 };
 
 }  // namespace cubexr::tools::probe

@@ -547,6 +547,17 @@ void ProbeSession::take_sample(XrTime t) {
   check(xrLocateSpace(aim_space_, base_space_, t, &aim), "xrLocateSpace(aim)");
   s.aim = to_pose(aim);
 
+  s.ahead.reset();
+  if (options_.ahead_ms > 0.0) {
+    ProbeSample::Ahead ahead;
+    ahead.t_ns = t + static_cast<XrTime>(std::llround(options_.ahead_ms * 1e6));
+    ahead.t_host_s = host_seconds(ahead.t_ns);
+    auto later = xr_struct<XrSpaceLocation>(XR_TYPE_SPACE_LOCATION);
+    check(xrLocateSpace(grip_space_, base_space_, ahead.t_ns, &later), "xrLocateSpace(grip, ahead)");
+    ahead.grip = to_pose(later);
+    s.ahead = ahead;
+  }
+
   writer_.write_sample(s);
 }
 
