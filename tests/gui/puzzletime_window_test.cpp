@@ -226,9 +226,7 @@ TEST(PuzzleTimeWindow, ShowsTheLevelAndTheSimulatedCubeCompletesIt) {
 }
 
 void send_key(const XvfbDisplay& display, const std::string& window, const std::string& key) {
-  const std::string command = "DISPLAY=" + display.name() + " xdotool key --window " + window +
-                              " " + key + " >/dev/null 2>&1";
-  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  ASSERT_TRUE(display.send_key(window, key)) << "xdotool key " << key << " to " << window;
 }
 
 TEST(PuzzleTimeWindow, KeysGoToTheNextLevelAndQuit) {

@@ -41,9 +41,7 @@ int wait_exit(pid_t pid, std::chrono::seconds timeout) {
 }
 
 void send_key(const XvfbDisplay& display, const std::string& window, const std::string& key) {
-  const std::string command =
-      "DISPLAY=" + display.name() + " xdotool key --window " + window + " " + key + " 2>/dev/null";
-  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  ASSERT_TRUE(display.send_key(window, key)) << "xdotool key " << key << " to " << window;
 }
 
 std::size_t count_lines(const fs::path& path) {
@@ -62,7 +60,9 @@ TEST(StudioWindowTest, ShowsTheVirtualCubeOverTheSimulatedCameraAndRecordsOnTheK
   fs::create_directories(records);
   const char* home = std::getenv("HOME");
   const pid_t pid = tools::spawn_with_output(
-      {CUBEXR_GUI_CLI, "studio", "--simulate", "slow", "--seconds", "16", "--mode", "fused",
+      // Closed by its q key once the test is done; --seconds only bounds a studio that missed it
+      // (a fixed run time ran out under load before the screenshots were taken).
+      {CUBEXR_GUI_CLI, "studio", "--simulate", "slow", "--seconds", "120", "--mode", "fused",
        "--record-dir", records.string(), "--screenshot", dir.file("last.png")},
       {display.env(), "PATH=/usr/bin:/bin", std::string("HOME=") + (home ? home : "/tmp"),
        "XDG_DATA_HOME=" + dir.file("data"), "XDG_RUNTIME_DIR=" + dir.path().string(),
@@ -86,6 +86,7 @@ TEST(StudioWindowTest, ShowsTheVirtualCubeOverTheSimulatedCameraAndRecordsOnTheK
   std::this_thread::sleep_for(1500ms);
   const cv::Mat grip = display.screenshot(dir.file("grip.png"), *window);
   send_key(display, *window, "r");
+  send_key(display, *window, "q");
   const int code = wait_exit(pid, 40s);
   const std::string out = read_text(dir.file("out.txt"));
   ASSERT_EQ(code, 0) << out << read_text(dir.file("err.txt"));

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -35,10 +36,14 @@ bool on_path(const std::string& program) {
   return false;
 }
 
-// Runs a shell command, returns its stdout and whether it exited 0.
+// Runs a shell command, returns its stdout and whether it exited 0. Bounded (coreutils'
+// timeout, 20 s scaled): an X tool that blocks on a server under load or on a window that went
+// away (import grabbing an unmapped window) fails the test instead of hanging it.
 std::pair<std::string, bool> run(const std::string& command) {
+  const auto limit_s = static_cast<long long>(std::ceil(20.0 * cubexr::test::time_scale()));
+  const std::string bounded = "timeout -k 5 " + std::to_string(limit_s) + " " + command;
   std::string out;
-  FILE* pipe = ::popen(command.c_str(), "r");
+  FILE* pipe = ::popen(bounded.c_str(), "r");
   if (pipe == nullptr) return {out, false};
   std::array<char, 256> buffer{};
   while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr) out += buffer.data();
@@ -142,12 +147,18 @@ std::optional<std::string> XvfbDisplay::wait_for_window(const std::string& title
                                                         std::chrono::milliseconds timeout) const {
   const auto deadline = std::chrono::steady_clock::now() + cubexr::test::scaled(timeout);
   do {
-    const auto [out, ok] = run("DISPLAY=" + name_ + " xdotool search --onlyvisible --name '" +
+    const auto [out, ok] = run("env DISPLAY=" + name_ + " xdotool search --onlyvisible --name '" +
                                title + "' 2>/dev/null");
     if (ok && !out.empty()) return out.substr(0, out.find('\n'));
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   } while (std::chrono::steady_clock::now() < deadline);
   return std::nullopt;
+}
+
+bool XvfbDisplay::send_key(const std::string& window_id, const std::string& key) const {
+  return run("env DISPLAY=" + name_ + " xdotool key --window " + window_id + " " + key +
+             " >/dev/null 2>&1")
+      .second;
 }
 
 cv::Mat XvfbDisplay::screenshot(const std::string& png_path, const std::string& window_id) const {

@@ -35,6 +35,9 @@ class XvfbDisplay {
   // `title` is mapped; its X window id, or nullopt.
   std::optional<std::string> wait_for_window(const std::string& title,
                                              std::chrono::milliseconds timeout) const;
+  // Sends a key (xdotool's name: "r", "Escape") to the window; whether xdotool succeeded (it is
+  // bounded in time, as every tool call here).
+  bool send_key(const std::string& window_id, const std::string& key) const;
   // The root window (or one window, by id) as BGR, also written to `png_path`. Throws
   // std::runtime_error when import fails.
   cv::Mat screenshot(const std::string& png_path, const std::string& window_id = "root") const;
