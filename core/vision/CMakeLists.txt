@@ -21,6 +21,7 @@ add_library(cubexr_vision STATIC
   # pose: per marker (homography, IPPE), the whole cube with its covariance
   marker_pose.cpp
   cube_pose.cpp
+  edge_tracker.cpp
   cube_detector.cpp
   detection_overlay.cpp
   # frames: V4L2, network, files, folders; the MJPEG server; intrinsics calibration

@@ -10,7 +10,8 @@ namespace cubexr::vision {
 
 CubeDetector::CubeDetector(CubeModel model, CameraIntrinsics intrinsics, CubeDetectorParams params)
     : params_(params),
-      estimator_(std::move(model), std::move(intrinsics), params.pose),
+      estimator_(model, intrinsics, params.pose),
+      edge_tracker_(std::move(model), std::move(intrinsics), params.edges),
       lut_(make_linearisation_lut(params.markers.gamma)) {
   DetectorParams raw = params_.markers;
   raw.refine_edges = false;  // refined here, so that a marker whose edges fail is dropped
@@ -33,7 +34,8 @@ void CubeDetector::find_markers(const cv::Mat& gray, std::span<const cv::Rect> r
 
 const CubeDetection& CubeDetector::detect(const cv::Mat& image,
                                           const std::optional<Eigen::Isometry3d>& predicted_T_C_B,
-                                          const std::optional<CubePosePrior>& prior) {
+                                          const std::optional<CubePosePrior>& prior,
+                                          const std::optional<ExposureMotion>& motion) {
   const cv::Mat* gray = &image;
   if (image.type() == CV_8UC3) {
     cv::cvtColor(image, gray_, cv::COLOR_BGR2GRAY);
@@ -52,6 +54,7 @@ const CubeDetection& CubeDetector::detect(const cv::Mat& image,
 
   last_.searched_rois = false;
   last_.fell_back_to_full_frame = false;
+  last_.edges = EdgeTrackResult{};
   if (predicted_T_C_B) {
     rois_ = estimator_.predicted_rois(*predicted_T_C_B, params_.roi_margin_px,
                                       params_.roi_margin_fraction);
@@ -59,10 +62,30 @@ const CubeDetection& CubeDetector::detect(const cv::Mat& image,
       last_.searched_rois = true;
       find_markers(*gray, rois_);
       last_.pose = estimator_.estimate(last_.markers, used_prior);
-      if (last_.pose.ok) return last_;
+      if (params_.edge_tracking) {
+        // Decoded markers anchor the fit where their joint pose holds; the prediction otherwise.
+        // A smeared frame's decoded corners sit on the blurred outline: the prediction then.
+        const bool anchored =
+            last_.pose.ok &&
+            (!motion || smear_px(*predicted_T_C_B, *motion, Eigen::Vector3d::Zero(),
+                                 estimator_.intrinsics()) <= params_.edges.max_corner_smear_px);
+        last_.edges = edge_tracker_.track(*gray, lut_,
+                                          anchored ? last_.pose.T_C_B() : *predicted_T_C_B,
+                                          anchored ? last_.markers : no_markers_, motion);
+        if (last_.edges.pose.ok && last_.edges.samples > 0) {
+          last_.pose = last_.edges.pose;
+          last_.path = DetectionPath::kEdgeTracking;
+          return last_;
+        }
+      }
+      if (last_.pose.ok) {
+        last_.path = DetectionPath::kMarkersInRois;
+        return last_;
+      }
       last_.fell_back_to_full_frame = true;
     }
   }
+  last_.path = DetectionPath::kFullFrame;
   find_markers(*gray, {});
   last_.pose = estimator_.estimate(last_.markers, used_prior);
   return last_;

@@ -13,6 +13,7 @@
 #include "core/vision/cube_model.hpp"
 #include "core/vision/corner_refinement.hpp"
 #include "core/vision/cube_pose.hpp"
+#include "core/vision/edge_tracker.hpp"
 #include "core/vision/marker_detector.hpp"
 #include "core/vision/pose_types.hpp"
 
@@ -29,6 +30,18 @@ struct CubeDetectorParams {
   // (the prediction's error and the motion during the frame).
   double roi_margin_px = 12.0;
   double roi_margin_fraction = 0.3;
+  // Tracking mode's model-based edge fit (edge_tracker.hpp, issue 14): every visible marker's
+  // edges at the prediction, decoded markers' corners where the ROIs gave some. false: markers in
+  // the ROIs only (issue 4's tracking mode).
+  bool edge_tracking = true;
+  EdgeTrackerParams edges;
+};
+
+// How a detection's pose was found.
+enum class DetectionPath {
+  kFullFrame,      // markers over the whole image (no prediction, or tracking mode failed)
+  kMarkersInRois,  // markers decoded in the predicted regions; the edge fit refused
+  kEdgeTracking,   // the edge fit at the prediction (with the ROIs' decoded markers, if any)
 };
 
 struct CubeDetection {
@@ -36,6 +49,8 @@ struct CubeDetection {
   std::vector<MarkerObservation> markers;   // every marker found (on the cube or not)
   bool searched_rois = false;               // tracking mode was tried
   bool fell_back_to_full_frame = false;     // ... and failed, so the whole frame was searched
+  DetectionPath path = DetectionPath::kFullFrame;
+  EdgeTrackResult edges;                    // the edge fit's figures when it was tried
 };
 
 class CubeDetector {
@@ -45,10 +60,11 @@ class CubeDetector {
 
   // `image` is grey (CV_8UC1) or BGR (CV_8UC3); another type throws std::invalid_argument.
   // `predicted_T_C_B`: tracking mode (and the prior for the planar ambiguity unless `prior` is
-  // given).
+  // given). `motion`: the predicted velocities over the exposure, for the blur-aware edge model.
   const CubeDetection& detect(const cv::Mat& image,
                               const std::optional<Eigen::Isometry3d>& predicted_T_C_B = std::nullopt,
-                              const std::optional<CubePosePrior>& prior = std::nullopt);
+                              const std::optional<CubePosePrior>& prior = std::nullopt,
+                              const std::optional<ExposureMotion>& motion = std::nullopt);
 
   const CubePoseEstimator& estimator() const { return estimator_; }
   const CubeDetection& last() const { return last_; }
@@ -58,6 +74,8 @@ class CubeDetector {
 
   CubeDetectorParams params_;
   CubePoseEstimator estimator_;
+  EdgeTracker edge_tracker_;
+  std::vector<MarkerObservation> no_markers_;
   std::unique_ptr<MarkerDetector> markers_;
   cv::Mat gray_;
   std::vector<cv::Rect> rois_;

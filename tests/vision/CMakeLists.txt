@@ -85,3 +85,9 @@ cubexr_add_test(cubexr_detect_cli_test
   LABELS unit)
 target_compile_definitions(cubexr_detect_cli_test PRIVATE
   CUBEXR_MANIFEST_DIR="${CUBEXR_ROOT}/manifest")
+
+# Tracking mode in the hand (issue 14): the edge fit with fingers, blur and a wrong prediction.
+cubexr_add_test(cubexr_edge_tracker_test
+  SOURCES edge_tracker_test.cpp
+  LIBS cubexr_vision cubexr_sim_camera
+  LABELS unit)
