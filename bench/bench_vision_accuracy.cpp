@@ -10,7 +10,12 @@
 //     decomposition (eq. 2.6-2.7) per marker.
 // Per-marker errors are those of the marker's own pose T_C_M; the cube's of T_C_B.
 //
+// "In the hand" (issue 14): two finger-wide bars across the cube, and linear motion blur of up to
+// 20 px, at 0.5 m; tracking mode (the prediction 10 mm / 3° off; with the blur, the velocities
+// 10 % off) against frame-by-frame detection and stock OpenCV on the same frames.
+//
 //   bench_vision_accuracy [--poses N] [--seed S] [--blur PX] [--noise GREY] [--gamma G]
+//                         [--in-hand N] [--in-hand-only]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -18,6 +23,7 @@
 #include <functional>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <opencv2/aruco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -29,6 +35,7 @@
 #include "core/vision/cube_detector.hpp"
 #include "core/vision/marker_detector.hpp"
 #include "core/vision/marker_pose.hpp"
+#include "tests/support/in_hand_frames.hpp"
 
 namespace {
 
@@ -99,6 +106,8 @@ struct Options {
   double blur_px = 0.6;
   double noise_grey = 2.0;
   double gamma = 2.2;
+  int in_hand_frames = 100;  // per condition
+  bool in_hand_only = false;
 };
 
 struct Bin {
@@ -227,6 +236,134 @@ void print_header(const char* title) {
   std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
 }
 
+
+// The cube's pose from stock OpenCV: detectMarkers (CORNER_REFINE_SUBPIX) and one solvePnP
+// (iterative; SQPnP in OpenCV 4.6 often returned a flipped pose here) over the corners of every
+// cube marker found (the issue's baseline).
+bool stock_cube_pose(const cv::Mat& image, const CubeModel& cube, const CameraIntrinsics& cam,
+                     Eigen::Quaterniond& q, Eigen::Vector3d& p) {
+  static const auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
+  static const auto params = [] {
+    auto d = cv::aruco::DetectorParameters::create();
+    d->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+    return d;
+  }();
+  std::vector<int> ids;
+  std::vector<std::vector<cv::Point2f>> corners;
+  cv::aruco::detectMarkers(image, dict, corners, ids, params);
+  std::vector<cv::Point3d> p_B;
+  std::vector<cv::Point2d> px;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const cubexr::vision::CubeFace* face = cube.face_for_marker(ids[i]);
+    if (face == nullptr) continue;
+    const auto c_B = cube.marker_corners_B(*face);
+    for (size_t k = 0; k < 4; ++k) {
+      p_B.emplace_back(c_B[k].x(), c_B[k].y(), c_B[k].z());
+      px.emplace_back(corners[i][k]);
+    }
+  }
+  if (p_B.size() < 4) return false;
+  cv::Mat rvec, tvec;
+  if (!cv::solvePnP(p_B, px, cam.camera_matrix, cam.distortion, rvec, tvec, false,
+                    cv::SOLVEPNP_ITERATIVE)) {
+    return false;
+  }
+  cv::Matx33d R;
+  cv::Rodrigues(rvec, R);
+  Eigen::Matrix3d R_e;
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) R_e(r, k) = R(r, k);
+  }
+  q = Eigen::Quaterniond(R_e);
+  p = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  return true;
+}
+
+// Issue 14's conditions at 0.5 m (tests/support/in_hand_frames.hpp): two finger bars across the
+// cube; linear motion blur of 0-20 px over a 10 ms exposure. Per method: frames with a pose, and
+// the errors of those poses; "wrong" counts poses off by more than 20 mm or 5°.
+void in_hand(const Options& o) {
+  namespace ts = cubexr::test_support;
+  using cubexr::vision::CubeDetector;
+  using cubexr::vision::CubeDetectorParams;
+  const CameraIntrinsics cam = CameraIntrinsics::ideal(1280, 720, 900.0);
+  const CubeModel cube = CubeModel::default_model();
+  const cubexr::sim::CubeRenderer renderer(cube, cam);
+  CubeDetectorParams params;
+  params.markers.gamma = o.gamma;
+  CubeDetector edges(cube, cam, params);
+  CubeDetectorParams rois_only = params;
+  rois_only.edge_tracking = false;
+  CubeDetector rois(cube, cam, rois_only);
+  CubeDetector frame_by_frame(cube, cam, params);
+  constexpr double kDegree = std::numbers::pi / 180.0;
+
+  for (const bool blur : {false, true}) {
+    std::mt19937_64 rng(o.seed * 7727 + (blur ? 1 : 0));
+    std::uniform_real_distribution<double> smear(0.0, 20.0);
+    Errors e_edges, e_rois, e_fbf, e_stock;
+    int wrong[4] = {0, 0, 0, 0};
+    const auto score = [&](Errors& e, int& w, bool ok, const Eigen::Isometry3d& truth,
+                           const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
+      ++e.expected;
+      if (!ok) return;
+      ++e.found;
+      e.add(truth, q, p);
+      if (e.position_mm.back() > 20.0 || e.orientation_deg.back() > 5.0) ++w;
+    };
+    for (int i = 0; i < o.in_hand_frames; ++i) {
+      const Eigen::Isometry3d truth = random_pose(rng, 0.5, cam);
+      cubexr::sim::RenderParams rp;
+      rp.gamma = o.gamma;
+      rp.blur_px = o.blur_px;
+      rp.read_noise = o.noise_grey / 255.0;
+      rp.seed = o.seed * 1000033 + static_cast<uint64_t>(i) + (blur ? 500000 : 0);
+      std::optional<cubexr::vision::ExposureMotion> predicted_motion;
+      if (blur) {
+        const auto motion = ts::motion_with_smear(smear(rng), 0.010, truth, cam, rng);
+        ts::apply_motion(rp, motion);
+        predicted_motion = motion;  // the fusion's velocities, 10 % off
+        predicted_motion->v_C_m_s *= 1.1;
+        predicted_motion->w_C_rad_s *= 0.9;
+      }
+      cv::Mat image = renderer.render(truth, rp);
+      if (!blur) ts::draw_finger_bars(image, truth, cam, cube.edge_m, rng);
+      const Eigen::Isometry3d predicted = ts::perturbed(truth, 0.010, 3.0 * kDegree, rng);
+
+      const auto& d = edges.detect(image, predicted, std::nullopt, predicted_motion);
+      score(e_edges, wrong[0], d.pose.ok, truth, d.pose.q_C_B, d.pose.p_C_B);
+      if (std::getenv("IN_HAND_DEBUG") && d.pose.ok && (e_edges.position_mm.back() > 5 || e_edges.orientation_deg.back() > 2))
+        std::printf("frame %d path %d samples %d inliers %d corners %d rms %.2f coarse %d smear %.1f err %.1f mm %.1f deg\n", i, static_cast<int>(d.path), d.edges.samples, d.edges.inliers, d.edges.decoded_corners, d.edges.rms_px, d.edges.coarse_search, rp.v_C_m_s.norm() * 0.01 * 900 / 0.5, e_edges.position_mm.back(), e_edges.orientation_deg.back());
+      const auto& r = rois.detect(image, predicted);
+      score(e_rois, wrong[1], r.pose.ok, truth, r.pose.q_C_B, r.pose.p_C_B);
+      const auto& f = frame_by_frame.detect(image);
+      score(e_fbf, wrong[2], f.pose.ok, truth, f.pose.q_C_B, f.pose.p_C_B);
+      Eigen::Quaterniond q;
+      Eigen::Vector3d p;
+      const bool stock_ok = stock_cube_pose(image, cube, cam, q, p);
+      score(e_stock, wrong[3], stock_ok, truth, q, p);
+    }
+    std::printf("\n### In the hand, 0.5 m, %d frames: %s\n\n", o.in_hand_frames,
+                blur ? "linear motion blur 0-20 px (10 ms exposure)"
+                     : "two finger-wide bars (15-20 mm) across the cube");
+    std::printf("| method | frames with a pose | pos. median (mm) | pos. p95 (mm) | orient. median (°) | orient. p95 (°) | wrong (> 20 mm or > 5°) |\n");
+    std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    const auto row = [](const char* label, const Errors& e, int w) {
+      std::printf("| %s | %.1f %% | %.3f | %.3f | %.3f | %.3f | %d |\n", label,
+                  e.expected > 0 ? 100.0 * e.found / e.expected : 0.0,
+                  percentile(e.position_mm, 0.5), percentile(e.position_mm, 0.95),
+                  percentile(e.orientation_deg, 0.5), percentile(e.orientation_deg, 0.95), w);
+    };
+    row(blur ? "tracking mode, edge fit (prior 10 mm / 3° off, velocities 10 % off)"
+             : "tracking mode, edge fit (prior 10 mm / 3° off)",
+        e_edges, wrong[0]);
+    row("tracking mode, markers in ROIs only (issue 4; before)", e_rois, wrong[1]);
+    row("frame by frame (project detector, full frame)", e_fbf, wrong[2]);
+    row("stock OpenCV detectMarkers SUBPIX + solvePnP over the cube's markers", e_stock, wrong[3]);
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -239,8 +376,11 @@ int main(int argc, char** argv) {
     else if (a == "--blur") o.blur_px = next();
     else if (a == "--noise") o.noise_grey = next();
     else if (a == "--gamma") o.gamma = next();
+    else if (a == "--in-hand") o.in_hand_frames = static_cast<int>(next());
+    else if (a == "--in-hand-only") o.in_hand_only = true;
     else {
-      std::printf("usage: %s [--poses N] [--seed S] [--blur PX] [--noise GREY] [--gamma G]\n",
+      std::printf("usage: %s [--poses N] [--seed S] [--blur PX] [--noise GREY] [--gamma G] "
+                  "[--in-hand N] [--in-hand-only]\n",
                   argv[0]);
       return a == "--help" ? 0 : 2;
     }
@@ -248,6 +388,10 @@ int main(int argc, char** argv) {
   std::printf("## Cube pose from rendered frames (1280x720, f = 900 px, blur %.1f px, noise %.1f "
               "grey levels, gamma %.1f, seed %llu)\n",
               o.blur_px, o.noise_grey, o.gamma, static_cast<unsigned long long>(o.seed));
+  if (o.in_hand_only) {
+    in_hand(o);
+    return 0;
+  }
   const CameraIntrinsics cam = CameraIntrinsics::ideal(1280, 720, 900.0);
   std::mt19937_64 rng(o.seed);
 
@@ -263,6 +407,8 @@ int main(int argc, char** argv) {
   print_row("ArUco + IPPE, per marker (project detector)", half.aruco_ippe);
   print_row("stock OpenCV aruco SUBPIX + IPPE, per marker", half.stock);
   print_row("seed marker + homography (eq. 2.6-2.7), per marker", half.seed_homography);
+
+  in_hand(o);
 
   // Marker-free images: background clutter only (the cube is out of view).
   {

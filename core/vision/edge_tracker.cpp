@@ -14,7 +14,9 @@ namespace cubexr::vision {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr int kAcrossSamples = 4;  // pattern samples per model profile step
+constexpr int kAcrossSamples = 2;  // pattern samples per model profile step (at ±1/4 step)
+constexpr double kSmearStepPx = 2.0;  // spacing of the pattern samples along the smear
+constexpr size_t kCoarseStride = 3;   // the coarse search uses every third sample
 constexpr double kMinObservedVariance = 1e-6;  // a flat observed window: no edge (a finger)
 
 // Linearised intensity at a real position, bilinear between linearised neighbours (as
@@ -133,6 +135,16 @@ EdgeTracker::EdgeTracker(CubeModel model, CameraIntrinsics intrinsics, EdgeTrack
     }
   }
   max_half_ = static_cast<int>(std::ceil(params_.max_profile_half_px / params_.profile_step_px));
+  const double sigma = params_.optical_blur_px / params_.profile_step_px;  // in profile steps
+  if (sigma > 0.0) {
+    const int radius = static_cast<int>(std::ceil(3.0 * sigma));
+    double sum = 0;
+    for (int d = -radius; d <= radius; ++d) {
+      gaussian_.push_back(std::exp(-0.5 * d * d / (sigma * sigma)));
+      sum += gaussian_.back();
+    }
+    for (double& w : gaussian_) w /= sum;
+  }
   active_.reserve(samples_.size());
   model_profiles_.reserve(samples_.size() * static_cast<size_t>(2 * max_half_ + 1));
 }
@@ -231,7 +243,7 @@ void EdgeTracker::activate(const Eigen::Isometry3d& T_C_B,
     a.half = std::min(
         max_half_,
         static_cast<int>(std::ceil((params_.profile_half_px + 0.5 * smear_normal) / step)));
-    const int sub = std::max(1, static_cast<int>(std::ceil(smear_px.norm() / step)));
+    const int sub = std::max(1, static_cast<int>(std::ceil(smear_px.norm() / kSmearStepPx)));
 
     // Sharp pattern averaged along the smear, then the optical Gaussian; unknown off the face.
     // Written in slot `kept` (reserved for every sample: no reallocation).
@@ -265,21 +277,17 @@ void EdgeTracker::activate(const Eigen::Isometry3d& T_C_B,
     }
     const int min_side = static_cast<int>(std::ceil(1.0 / step));
     if (a.lo > -min_side || a.hi < min_side) continue;
-    const double sigma = params_.optical_blur_px / step;
-    if (sigma > 0.0) {
-      const int radius = static_cast<int>(std::ceil(3.0 * sigma));
+    if (!gaussian_.empty()) {
+      const int radius = static_cast<int>(gaussian_.size() / 2);
       float blurred[2 * 64 + 1];
       const int n = a.hi - a.lo + 1;
       if (n > 2 * 64 + 1) continue;
       for (int k = a.lo; k <= a.hi; ++k) {
-        double acc = 0, wsum = 0;
+        double acc = 0;
         for (int d = -radius; d <= radius; ++d) {
-          const int kk = std::clamp(k + d, a.lo, a.hi);
-          const double w = std::exp(-0.5 * d * d / (sigma * sigma));
-          acc += w * profile[kk];
-          wsum += w;
+          acc += gaussian_[static_cast<size_t>(d + radius)] * profile[std::clamp(k + d, a.lo, a.hi)];
         }
-        blurred[k - a.lo] = static_cast<float>(acc / wsum);
+        blurred[k - a.lo] = static_cast<float>(acc);
       }
       for (int k = a.lo; k <= a.hi; ++k) profile[k] = blurred[k - a.lo];
     }
@@ -388,7 +396,8 @@ void EdgeTracker::measure(const cv::Mat& gray, const float* lut, double search_p
 cv::Point2d EdgeTracker::coarse_shift(const cv::Mat& gray, const float* lut) const {
   const auto score = [&](double dx, double dy) {
     double s = 0;
-    for (const Active& a : active_) {
+    for (size_t i = 0; i < active_.size(); i += kCoarseStride) {
+      const Active& a = active_[i];
       const double h = 2.0;
       const double xb = a.px.x + dx + h * a.normal.x, yb = a.px.y + dy + h * a.normal.y;
       const double xd = a.px.x + dx - h * a.normal.x, yd = a.px.y + dy - h * a.normal.y;

@@ -159,6 +159,7 @@ class EdgeTracker {
   std::vector<FacePattern> patterns_;  // per model face
   std::vector<ModelSample> samples_;
   double cell_m_ = 0;
+  std::vector<double> gaussian_;  // the optical blur's kernel in profile steps, normalised
 
   // Per-frame buffers (reused).
   std::vector<Active> active_;
