@@ -32,6 +32,16 @@ void CubeDetector::find_markers(const cv::Mat& gray, std::span<const cv::Rect> r
   }
 }
 
+bool CubeDetector::edge_fit(const cv::Mat& gray, const Eigen::Isometry3d& start_T_C_B,
+                            const std::vector<MarkerObservation>& decoded,
+                            const std::optional<ExposureMotion>& motion) {
+  last_.edges = edge_tracker_.track(gray, lut_, start_T_C_B, decoded, motion);
+  if (!last_.edges.pose.ok || last_.edges.samples == 0) return false;
+  last_.pose = last_.edges.pose;
+  last_.path = DetectionPath::kEdgeTracking;
+  return true;
+}
+
 const CubeDetection& CubeDetector::detect(const cv::Mat& image,
                                           const std::optional<Eigen::Isometry3d>& predicted_T_C_B,
                                           const std::optional<CubePosePrior>& prior,
@@ -56,34 +66,35 @@ const CubeDetection& CubeDetector::detect(const cv::Mat& image,
   last_.fell_back_to_full_frame = false;
   last_.edges = EdgeTrackResult{};
   if (predicted_T_C_B) {
+    last_.searched_rois = true;
+    // 1. The edges alone at the prediction: no decode (what a finger or the smear leaves of the
+    //    markers is enough, and it is the cheap path).
+    if (params_.edge_tracking && edge_fit(*gray, *predicted_T_C_B, no_markers_, motion)) {
+      last_.markers.clear();
+      return last_;
+    }
     rois_ = estimator_.predicted_rois(*predicted_T_C_B, params_.roi_margin_px,
                                       params_.roi_margin_fraction);
-    if (!rois_.empty()) {
-      last_.searched_rois = true;
-      find_markers(*gray, rois_);
-      last_.pose = estimator_.estimate(last_.markers, used_prior);
-      if (params_.edge_tracking) {
-        // Decoded markers anchor the fit where their joint pose holds; the prediction otherwise.
-        // A smeared frame's decoded corners sit on the blurred outline: the prediction then.
-        const bool anchored =
-            last_.pose.ok &&
-            (!motion || smear_px(*predicted_T_C_B, *motion, Eigen::Vector3d::Zero(),
-                                 estimator_.intrinsics()) <= params_.edges.max_corner_smear_px);
-        last_.edges = edge_tracker_.track(*gray, lut_,
-                                          anchored ? last_.pose.T_C_B() : *predicted_T_C_B,
-                                          anchored ? last_.markers : no_markers_, motion);
-        if (last_.edges.pose.ok && last_.edges.samples > 0) {
-          last_.pose = last_.edges.pose;
-          last_.path = DetectionPath::kEdgeTracking;
-          return last_;
-        }
-      }
-      if (last_.pose.ok) {
-        last_.path = DetectionPath::kMarkersInRois;
-        return last_;
-      }
-      last_.fell_back_to_full_frame = true;
+    find_markers(*gray, rois_);
+    last_.pose = rois_.empty() ? PoseEstimate{} : estimator_.estimate(last_.markers, used_prior);
+    // 2. Markers decoded in the predicted regions anchor the edge fit (a prediction beyond its
+    //    capture range), their corners in it; not a smeared frame's: its decoded corners sit on
+    //    the blurred outline.
+    const bool anchored =
+        last_.pose.ok &&
+        (!motion || smear_px(*predicted_T_C_B, *motion, Eigen::Vector3d::Zero(),
+                             estimator_.intrinsics()) <= params_.edges.max_corner_smear_px);
+    if (params_.edge_tracking && anchored) {
+      const PoseEstimate markers_pose = last_.pose;
+      if (edge_fit(*gray, markers_pose.T_C_B(), last_.markers, motion)) return last_;
+      last_.pose = markers_pose;
     }
+    // 3. The decoded markers alone.
+    if (last_.pose.ok) {
+      last_.path = DetectionPath::kMarkersInRois;
+      return last_;
+    }
+    last_.fell_back_to_full_frame = true;
   }
   last_.path = DetectionPath::kFullFrame;
   find_markers(*gray, {});

@@ -1,6 +1,8 @@
 // The cube from one camera image: markers (any family, marker_detector.hpp) and the joint cube
-// pose (cube_pose.hpp), with the tracking mode of issue 4: given a predicted pose (from fusion),
-// only the predicted regions of interest are searched, and the full frame when that fails.
+// pose (cube_pose.hpp), with a tracking mode given a predicted pose (from fusion), in this order:
+// the model-based edge fit at the prediction (edge_tracker.hpp, issue 14: fingers and blur);
+// markers decoded in the predicted regions of interest (issue 4), anchoring the edge fit again,
+// then alone; the full frame when all that fails. CubeDetection::path says which gave the pose.
 // Owns its buffers: after the first frames, detect() allocates only what OpenCV does inside.
 #pragma once
 
@@ -41,13 +43,15 @@ struct CubeDetectorParams {
 enum class DetectionPath {
   kFullFrame,      // markers over the whole image (no prediction, or tracking mode failed)
   kMarkersInRois,  // markers decoded in the predicted regions; the edge fit refused
-  kEdgeTracking,   // the edge fit at the prediction (with the ROIs' decoded markers, if any)
+  kEdgeTracking,   // the edge fit (at the prediction, or anchored on the ROIs' decoded markers)
 };
 
 struct CubeDetection {
   PoseEstimate pose;                        // ok false when no pose was found
-  std::vector<MarkerObservation> markers;   // every marker found (on the cube or not)
-  bool searched_rois = false;               // tracking mode was tried
+  // Every marker found (on the cube or not); empty when the edge fit at the prediction gave the
+  // pose (nothing decoded: pose.marker_ids names the markers whose edges it used).
+  std::vector<MarkerObservation> markers;
+  bool searched_rois = false;               // tracking mode was tried (a prediction was given)
   bool fell_back_to_full_frame = false;     // ... and failed, so the whole frame was searched
   DetectionPath path = DetectionPath::kFullFrame;
   EdgeTrackResult edges;                    // the edge fit's figures when it was tried
@@ -71,6 +75,10 @@ class CubeDetector {
 
  private:
   void find_markers(const cv::Mat& gray, std::span<const cv::Rect> rois);
+  // The edge fit from `start_T_C_B`; true (and last_.pose, path set) when it is accepted.
+  bool edge_fit(const cv::Mat& gray, const Eigen::Isometry3d& start_T_C_B,
+                const std::vector<MarkerObservation>& decoded,
+                const std::optional<ExposureMotion>& motion);
 
   CubeDetectorParams params_;
   CubePoseEstimator estimator_;

@@ -334,17 +334,25 @@ void EdgeTracker::measure(const cv::Mat& gray, const float* lut, double search_p
           gray, lut, a.px.x + k * step * a.normal.x, a.px.y + k * step * a.normal.y);
     }
     const int n = a.hi - a.lo + 1;
+    // Running sums of the observed profile: each shift's mean and variance in O(1).
+    prefix_.resize(observed_.size() + 1);
+    prefix_sq_.resize(observed_.size() + 1);
+    prefix_[0] = prefix_sq_[0] = 0;
+    for (size_t k = 0; k < observed_.size(); ++k) {
+      prefix_[k + 1] = prefix_[k] + observed_[k];
+      prefix_sq_[k + 1] = prefix_sq_[k] + static_cast<double>(observed_[k]) * observed_[k];
+    }
     double best = -2.0, before = 0, after = 0, best_gain = 0;
     int best_j = 0;
     double prev = -2.0;
     for (int j = -shifts; j <= shifts; ++j) {
-      double sum = 0, sum_sq = 0, dot = 0;
-      const float* o = observed_.data() + (a.lo + j - first);
-      for (int k = 0; k < n; ++k) {
-        sum += o[k];
-        sum_sq += o[k] * o[k];
-        dot += o[k] * model[a.lo + k];
-      }
+      const int start = a.lo + j - first;
+      const float* o = observed_.data() + start;
+      double dot = 0;
+      for (int k = 0; k < n; ++k) dot += o[k] * model[a.lo + k];
+      const double sum = prefix_[static_cast<size_t>(start + n)] - prefix_[static_cast<size_t>(start)];
+      const double sum_sq =
+          prefix_sq_[static_cast<size_t>(start + n)] - prefix_sq_[static_cast<size_t>(start)];
       const double var = sum_sq - sum * sum / n;
       // The model is zero-mean with unit norm: Σ (o - ō) m = Σ o m.
       const double ncc = var > kMinObservedVariance ? dot / std::sqrt(var) : -1.0;
@@ -398,7 +406,7 @@ cv::Point2d EdgeTracker::coarse_shift(const cv::Mat& gray, const float* lut) con
     double s = 0;
     for (size_t i = 0; i < active_.size(); i += kCoarseStride) {
       const Active& a = active_[i];
-      const double h = 2.0;
+      const double h = 0.6 * params_.coarse_step_px;  // the probe spans the step: no shift missed
       const double xb = a.px.x + dx + h * a.normal.x, yb = a.px.y + dy + h * a.normal.y;
       const double xd = a.px.x + dx - h * a.normal.x, yd = a.px.y + dy - h * a.normal.y;
       if (!inside(gray, xb, yb) || !inside(gray, xd, yd)) continue;
@@ -578,6 +586,20 @@ const EdgeTrackResult& EdgeTracker::track(const cv::Mat& gray, const cv::Mat& li
   pose.reprojection_rms_px = result_.rms_px;
   pose.corners_used = result_.decoded_corners;
   for (const int id : decoded_ids_) pose.marker_ids.push_back(id);
+  // And the markers whose edges carried the fit.
+  for (const CubeFace& face : model_.faces) {
+    int on_face = 0;
+    for (const Active& a : active_) {
+      const ModelSample& m = samples_[static_cast<size_t>(a.model)];
+      on_face += (a.found && a.weight > 0 && model_.faces[static_cast<size_t>(m.face)].marker_id ==
+                                                   face.marker_id)
+                     ? 1
+                     : 0;
+    }
+    const bool listed = std::find(pose.marker_ids.begin(), pose.marker_ids.end(),
+                                  face.marker_id) != pose.marker_ids.end();
+    if (on_face >= params_.min_inliers_per_marker && !listed) pose.marker_ids.push_back(face.marker_id);
+  }
   const Eigen::Matrix<double, 6, 6> covariance =
       params_.covariance_inflation * sigma2 * information.inverse();
   if (!covariance.allFinite()) return result_;

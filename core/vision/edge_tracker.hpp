@@ -72,9 +72,9 @@ struct EdgeTrackerParams {
   // Coarse translation search (no decoded marker): ±coarse_range_px in steps of coarse_step_px,
   // then ±coarse_step_px in 1 px steps.
   double coarse_range_px = 32.0;
-  double coarse_step_px = 3.0;
+  double coarse_step_px = 4.0;
   // Fine search per outer iteration, pixels either side of the projected edge.
-  std::array<double, 4> search_px = {5.0, 3.0, 2.0, 1.5};
+  std::array<double, 3> search_px = {4.0, 2.0, 1.5};
   int irls_iterations = 6;
   double tukey_c = 4.685;              // in units of the residuals' robust sigma
   double min_residual_sigma_px = 0.25; // floor of that sigma (clean edges are better than this)
@@ -82,6 +82,7 @@ struct EdgeTrackerParams {
   double max_corner_smear_px = 3.0;    // decoded corners of a marker smeared more are not used
   // Acceptance.
   int min_inliers = 24;
+  int min_inliers_per_marker = 8;      // a marker is listed in pose.marker_ids from this many
   double min_inlier_fraction = 0.35;   // of the samples on predicted-visible, contrasted edges
   double max_rms_px = 1.0;             // inliers' RMS distance to their edges
   double max_position_sigma_m = 0.01;
@@ -166,6 +167,7 @@ class EdgeTracker {
   std::vector<float> model_profiles_;  // per active sample: 2*max_half+1 values
   int max_half_ = 0;
   std::vector<float> observed_;
+  std::vector<double> prefix_, prefix_sq_;
   std::vector<cv::Point3d> rotated_;
   std::vector<cv::Point2d> projected_;
   cv::Mat jacobian_;
