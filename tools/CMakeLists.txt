@@ -19,6 +19,7 @@ add_library(cubexr_tools STATIC
   cmd_record.cpp
   cmd_register_camera.cpp
   cmd_render.cpp
+  pose_file.cpp
   cmd_replay.cpp
   cmd_sim.cpp
   cmd_stream.cpp

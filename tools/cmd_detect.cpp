@@ -5,6 +5,10 @@
 // images (*.png, *.jpg, *.jpeg, *.bmp) in name order. An image that cannot be used (unreadable,
 // not the intrinsics' resolution, refused by OpenCV) is named on stderr, gets an ok-0 row, and
 // makes the exit code 1.
+// --prior POSES.csv (header image,px,py,pz,qw,qx,qy,qz; one row per image named by its file name
+// without the folder: the predicted T_C_B) runs the tracking mode on each image that has a row,
+// as the live tracker does with the fusion's prediction (the others frame by frame), and adds a
+// column `path`: edge_fit, markers_in_rois or full_frame (CubeDetection::path).
 #include <CLI/CLI.hpp>
 #include <cerrno>
 #include <cstring>
@@ -12,7 +16,9 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <optional>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
@@ -22,6 +28,7 @@
 #include "core/vision/cube_model.hpp"
 #include "core/vision/image_folder_source.hpp"
 #include "tools/commands.hpp"
+#include "tools/pose_file.hpp"
 #include "tools/vision_inputs.hpp"
 
 namespace cubexr::tools {
@@ -39,7 +46,20 @@ struct DetectOptions {
   std::vector<std::string> images;
   double gamma = 2.2;
   bool no_refine = false;
+  std::string prior_path;
 };
+
+const char* path_name(vision::DetectionPath path) {
+  switch (path) {
+    case vision::DetectionPath::kEdgeTracking:
+      return "edge_fit";
+    case vision::DetectionPath::kMarkersInRois:
+      return "markers_in_rois";
+    case vision::DetectionPath::kFullFrame:
+      break;
+  }
+  return "full_frame";
+}
 
 [[noreturn]] void fail(int code, const std::string& message) {
   std::cerr << "cubexr detect: " << message << "\n";
@@ -85,13 +105,19 @@ cv::Mat load_detectable_image(const std::string& path, const DetectOptions& o,
 }
 
 void write_detection_row(std::ostream& out, const std::string& path, const vision::CubeDetection& d,
-                         const vision::CubeModel& cube) {
+                         const vision::CubeModel& cube, bool with_path) {
   std::string ids;
   int on_cube = 0;
-  for (const vision::MarkerObservation& m : d.markers) {
-    if (cube.face_for_marker(m.id) == nullptr) continue;
-    ids += (ids.empty() ? "" : ";") + std::to_string(m.id);
+  const auto add_id = [&](int id) {
+    if (cube.face_for_marker(id) == nullptr) return;
+    ids += (ids.empty() ? "" : ";") + std::to_string(id);
     ++on_cube;
+  };
+  // The edge fit at the prediction decodes nothing: the markers whose edges it used.
+  if (d.path == vision::DetectionPath::kEdgeTracking && d.markers.empty()) {
+    for (const int id : d.pose.marker_ids) add_id(id);
+  } else {
+    for (const vision::MarkerObservation& m : d.markers) add_id(m.id);
   }
   out << path << "," << (d.pose.ok ? 1 : 0) << "," << on_cube << "," << ids;
   if (d.pose.ok) {
@@ -99,10 +125,25 @@ void write_detection_row(std::ostream& out, const std::string& path, const visio
     if (q.w() < 0) q.coeffs() = -q.coeffs();  // one sign for the same rotation
     const Eigen::Vector3d& p = d.pose.p_C_B;
     out << "," << p.x() << "," << p.y() << "," << p.z() << "," << q.w() << "," << q.x() << ","
-        << q.y() << "," << q.z() << "," << d.pose.reprojection_rms_px << "\n";
+        << q.y() << "," << q.z() << "," << d.pose.reprojection_rms_px;
   } else {
-    out << ",,,,,,,,\n";
+    out << ",,,,,,,,";
   }
+  if (with_path) out << "," << path_name(d.path);
+  out << "\n";
+}
+
+// --prior: the predicted T_C_B by image file name.
+std::map<std::string, Eigen::Isometry3d> read_priors(const std::string& path) {
+  std::map<std::string, Eigen::Isometry3d> priors;
+  try {
+    for (const PoseFileRow& row : read_pose_file(path, {.unique_images = true})) {
+      priors.emplace(row.image, row.T_C_B);
+    }
+  } catch (const std::runtime_error& e) {
+    fail(kExitBadInput, std::string("--prior: ") + e.what());
+  }
+  return priors;
 }
 
 // A full disk may show only when the last buffer is flushed, at close.
@@ -125,10 +166,14 @@ void run_detect(const DetectOptions& o) {
   const std::unique_ptr<vision::CubeDetector> detector =
       make_cube_detector("detect", inputs, o.cube_path, params, kExitBadInput);
   const std::vector<std::string> images = expand_image_arguments(o.images);
+  const bool with_prior = !o.prior_path.empty();
+  const std::map<std::string, Eigen::Isometry3d> priors =
+      with_prior ? read_priors(o.prior_path) : std::map<std::string, Eigen::Isometry3d>{};
 
   std::ofstream out(o.output);
   if (!out) fail(kExitBadInput, "cannot write --output " + o.output);
-  out << "image,ok,n_markers,ids,px,py,pz,qw,qx,qy,qz,reproj_px\n";
+  out << "image,ok,n_markers,ids,px,py,pz,qw,qx,qy,qz,reproj_px" << (with_prior ? ",path" : "")
+      << "\n";
   out << std::setprecision(9);
   int failed = 0;
   for (const std::string& path : images) {
@@ -136,7 +181,10 @@ void run_detect(const DetectOptions& o) {
     const cv::Mat image = load_detectable_image(path, o, intrinsics, error);
     if (!image.empty()) {
       try {
-        write_detection_row(out, path, detector->detect(image), cube);
+        const auto prior = priors.find(std::filesystem::path(path).filename().string());
+        const std::optional<Eigen::Isometry3d> predicted =
+            prior == priors.end() ? std::nullopt : std::optional<Eigen::Isometry3d>(prior->second);
+        write_detection_row(out, path, detector->detect(image, predicted), cube, with_prior);
         continue;
       } catch (const std::exception& e) {
         error = path + ": the detection failed (" + e.what() + ")";
@@ -144,7 +192,7 @@ void run_detect(const DetectOptions& o) {
     }
     std::cerr << "cubexr detect: " << error << "\n";
     ++failed;
-    out << path << ",0,0,,,,,,,,,\n";
+    out << path << ",0,0,,,,,,,,," << (with_prior ? "," : "") << "\n";
   }
   close_output(out, o.output);
   if (failed > 0) {
@@ -172,6 +220,9 @@ void register_detect(CLI::App& app) {
       ->check(CLI::Range(0.2, 5.0))
       ->capture_default_str();
   cmd->add_flag("--no-refine", o->no_refine, "Skip the edge-line corner refinement");
+  cmd->add_option("--prior", o->prior_path,
+                  "CSV image,px,py,pz,qw,qx,qy,qz: the predicted T_C_B per image (its file name, "
+                  "no folder); runs the tracking mode (an extra output column `path`)");
   cmd->add_option("images", o->images,
                   "Images (any format OpenCV reads) or folders of images (*.png, *.jpg, *.jpeg, "
                   "*.bmp, in name order)")

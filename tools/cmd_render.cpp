@@ -18,15 +18,12 @@
 #include "core/sim/cube_renderer.hpp"
 #include "core/vision/camera_model.hpp"
 #include "core/vision/cube_model.hpp"
+#include "tools/pose_file.hpp"
 
 namespace cubexr::tools {
 namespace {
 
 constexpr int kExitBadInput = 4;
-constexpr const char* kColumns[] = {"image", "px", "py", "pz", "qw", "qx", "qy", "qz"};
-constexpr size_t kColumnCount = 8;
-// A quaternion further than this from unit norm is a mistake in the file, not rounding.
-constexpr double kUnitTolerance = 1e-3;
 
 struct RenderOptions {
   std::string intrinsics_path;
@@ -40,79 +37,9 @@ struct RenderOptions {
   uint64_t seed = 1;
 };
 
-struct PoseRow {
-  std::string image;
-  Eigen::Isometry3d T_C_B = Eigen::Isometry3d::Identity();
-};
-
 [[noreturn]] void fail(const std::string& message) {
   std::cerr << "cubexr render: " << message << "\n";
   throw CLI::RuntimeError(kExitBadInput);
-}
-
-std::string trim(const std::string& s) {
-  const auto first = s.find_first_not_of(" \t\r");
-  if (first == std::string::npos) return {};
-  return s.substr(first, s.find_last_not_of(" \t\r") - first + 1);
-}
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> fields;
-  size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    fields.push_back(trim(line.substr(start, comma - start)));
-    if (comma == std::string::npos) return fields;
-    start = comma + 1;
-  }
-}
-
-std::vector<PoseRow> read_poses(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) fail(path + ": cannot open the poses file");
-  std::string line;
-  std::string expected_header;
-  for (const char* c : kColumns) expected_header += (expected_header.empty() ? "" : ",") + std::string(c);
-  if (!std::getline(in, line) || split(line) != std::vector<std::string>(std::begin(kColumns), std::end(kColumns))) {
-    fail(path + ":1: expected the header '" + expected_header + "'");
-  }
-  std::vector<PoseRow> rows;
-  for (int line_number = 2; std::getline(in, line); ++line_number) {
-    if (trim(line).empty()) continue;
-    const std::string where = path + ":" + std::to_string(line_number) + ": ";
-    const std::vector<std::string> fields = split(line);
-    if (fields.size() != kColumnCount) {
-      fail(where + "expected " + std::to_string(kColumnCount) + " columns (" + expected_header +
-           "), got " + std::to_string(fields.size()));
-    }
-    PoseRow row;
-    row.image = fields[0];
-    std::string ext = std::filesystem::path(row.image).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (row.image.empty() || row.image.find_first_of("/\\") != std::string::npos || ext != ".png") {
-      fail(where + "column 'image': expected a file name ending in .png (no directories), got '" +
-           row.image + "'");
-    }
-    double v[7];
-    for (size_t i = 1; i < kColumnCount; ++i) {
-      const std::string& f = fields[i];
-      char* end = nullptr;
-      v[i - 1] = f.empty() ? NAN : std::strtod(f.c_str(), &end);
-      if (f.empty() || end != f.c_str() + f.size() || !std::isfinite(v[i - 1])) {
-        fail(where + "column '" + kColumns[i] + "': expected a finite number, got '" + f + "'");
-      }
-    }
-    const Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
-    if (std::abs(q.norm() - 1.0) > kUnitTolerance) {
-      fail(where + "columns 'qw'..'qz': expected a unit quaternion, norm is " +
-           std::to_string(q.norm()));
-    }
-    row.T_C_B.linear() = q.normalized().toRotationMatrix();
-    row.T_C_B.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
-    rows.push_back(row);
-  }
-  return rows;
 }
 
 void run_render(const RenderOptions& o) {
@@ -128,7 +55,12 @@ void run_render(const RenderOptions& o) {
   } catch (const std::exception& e) {
     fail(std::string("--cube: ") + e.what());
   }
-  const std::vector<PoseRow> rows = read_poses(o.poses_path);
+  std::vector<PoseFileRow> rows;
+  try {
+    rows = read_pose_file(o.poses_path, {.png_only = true});
+  } catch (const std::runtime_error& e) {
+    fail(e.what());
+  }
   std::error_code ec;
   std::filesystem::create_directories(o.out_dir, ec);
   if (ec) fail("--out " + o.out_dir + ": cannot create the directory (" + ec.message() + ")");

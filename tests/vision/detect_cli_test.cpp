@@ -7,8 +7,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <numbers>
+#include <random>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
@@ -17,6 +19,7 @@
 #include "core/sim/cube_renderer.hpp"
 #include "core/vision/camera_model.hpp"
 #include "tests/support/cli_runner.hpp"
+#include "tests/support/in_hand_frames.hpp"
 #include "tests/support/temp_dir.hpp"
 #include "tools/commands.hpp"
 
@@ -220,6 +223,107 @@ TEST_F(DetectCliTest, FolderStandsForItsImages) {
   fs::create_directories(dir_ / "none");
   EXPECT_EQ(detect_with("camera-640x360", out, {(dir_ / "none").string()}, &err), 4);
   EXPECT_NE(err.find("none"), std::string::npos) << err;
+}
+
+}  // namespace
+
+namespace {
+
+// --prior: the tracking mode on single images (issue 14). Two finger-wide bars across the cube
+// defeat the frame-by-frame detection; with the predicted pose 10 mm / 3° off, the edge fit holds.
+TEST_F(DetectCliTest, PriorRunsTheTrackingModeThroughFingers) {
+  const CameraIntrinsics cam = cubexr::vision::load_intrinsics(manifest_ + "/camera-default.yaml");
+  const CubeModel cube = CubeModel::default_model();
+  const cubexr::sim::CubeRenderer renderer(cube, cam);
+  std::mt19937_64 rng(14);
+  Eigen::Isometry3d T_C_B = Eigen::Isometry3d::Identity();
+  T_C_B.linear() = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) *
+                    Eigen::AngleAxisd(2.4, Eigen::Vector3d(1, -1, 0).normalized()))
+                       .toRotationMatrix();
+  T_C_B.translation() = Eigen::Vector3d(0.02, -0.01, 0.5);
+  cubexr::sim::RenderParams rp;
+  rp.blur_px = 0.6;
+  rp.read_noise = 2.0 / 255.0;
+  cv::Mat image = renderer.render(T_C_B, rp);
+  cubexr::test_support::FingerBarParams bars;
+  bars.width_min_m = bars.width_max_m = 0.020;
+  cubexr::test_support::draw_finger_bars(image, T_C_B, cam, cube.edge_m, rng, bars);
+  const std::string held = (dir_ / "held.png").string();
+  ASSERT_TRUE(cv::imwrite(held, image));
+  const std::string unlisted = (dir_ / "unlisted.png").string();
+  ASSERT_TRUE(cv::imwrite(unlisted, renderer.render(T_C_B, rp)));
+
+  const Eigen::Isometry3d predicted =
+      cubexr::test_support::perturbed(T_C_B, 0.010, 3.0 * std::numbers::pi / 180, rng);
+  const Eigen::Quaterniond q_pred(predicted.linear());
+  const std::string prior = (dir_ / "prior.csv").string();
+  {
+    std::ofstream f(prior);
+    f << std::setprecision(12) << "image,px,py,pz,qw,qx,qy,qz\n"
+      << "held.png," << predicted.translation().x() << "," << predicted.translation().y() << ","
+      << predicted.translation().z() << "," << q_pred.w() << "," << q_pred.x() << ","
+      << q_pred.y() << "," << q_pred.z() << "\n";
+  }
+  const std::vector<std::string> common = {"--intrinsics", manifest_ + "/camera-default.yaml",
+                                           "--cube", manifest_ + "/cube-default.json"};
+  const auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = common;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return args;
+  };
+  std::string err;
+  const std::string frame_by_frame = (dir_ / "fbf.csv").string();
+  ASSERT_EQ(run(with({"--output", frame_by_frame, held}), &err), 0) << err;
+  EXPECT_EQ(read_csv(frame_by_frame)[1][1], "0") << "the fingers should defeat frame by frame";
+
+  const std::string out = (dir_ / "tracked.csv").string();
+  ASSERT_EQ(run(with({"--prior", prior, "--output", out, held, unlisted}), &err), 0) << err;
+  const auto rows = read_csv(out);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].back(), "path");
+  ASSERT_EQ(rows[1].size(), 13u);
+  EXPECT_EQ(rows[1][1], "1");
+  EXPECT_EQ(rows[1][12], "edge_fit");
+  EXPECT_GE(std::stoi(rows[1][2]), 1);  // the markers whose edges were used
+  const Eigen::Vector3d p(std::stod(rows[1][4]), std::stod(rows[1][5]), std::stod(rows[1][6]));
+  const Eigen::Quaterniond q(std::stod(rows[1][7]), std::stod(rows[1][8]), std::stod(rows[1][9]),
+                             std::stod(rows[1][10]));
+  EXPECT_LT((p - T_C_B.translation()).norm(), 2e-3);
+  EXPECT_LT(q.angularDistance(Eigen::Quaterniond(T_C_B.linear())), 1.0 * std::numbers::pi / 180);
+  // An image without a row: frame by frame.
+  EXPECT_EQ(rows[2][1], "1");
+  EXPECT_EQ(rows[2][12], "full_frame");
+}
+
+TEST_F(DetectCliTest, MalformedPriorFileNamesFileLineAndColumn) {
+  const std::string out = (dir_ / "poses.csv").string();
+  const auto detect_with_prior = [&](const std::string& content, std::string* err) {
+    const std::string prior = (dir_ / "prior.csv").string();
+    std::ofstream(prior) << content;
+    return run({"--intrinsics", manifest_ + "/camera-default.yaml", "--cube",
+                manifest_ + "/cube-default.json", "--prior", prior, "--output", out, "x.png"},
+               err);
+  };
+  std::string err;
+  EXPECT_EQ(detect_with_prior("image,px,py\n", &err), 4);
+  EXPECT_NE(err.find("prior.csv:1: expected the header 'image,px,py,pz,qw,qx,qy,qz'"),
+            std::string::npos) << err;
+  EXPECT_EQ(detect_with_prior("image,px,py,pz,qw,qx,qy,qz\na.png,0,0,0.5,1,0,0,0\n"
+                              "b.png,0,0,0.5,1,abc,0,0\n", &err), 4);
+  EXPECT_NE(err.find("--prior: "), std::string::npos) << err;
+  EXPECT_NE(err.find("prior.csv:3: column 'qx': expected a finite number, got 'abc'"),
+            std::string::npos) << err;
+  EXPECT_EQ(detect_with_prior("image,px,py,pz,qw,qx,qy,qz\na.png,0,0,0.5,2,0,0,0\n", &err), 4);
+  EXPECT_NE(err.find("prior.csv:2: columns 'qw'..'qz': expected a unit quaternion"),
+            std::string::npos) << err;
+  EXPECT_EQ(detect_with_prior("image,px,py,pz,qw,qx,qy,qz\na.png,0,0,0.5,1,0,0\n", &err), 4);
+  EXPECT_NE(err.find("prior.csv:2: expected 8 columns"), std::string::npos) << err;
+  EXPECT_EQ(detect_with_prior("image,px,py,pz,qw,qx,qy,qz\nsub/a.png,0,0,0.5,1,0,0,0\n", &err), 4);
+  EXPECT_NE(err.find("prior.csv:2: column 'image'"), std::string::npos) << err;
+  EXPECT_EQ(detect_with_prior("image,px,py,pz,qw,qx,qy,qz\na.png,0,0,0.5,1,0,0,0\n"
+                              "a.png,0,0,0.5,1,0,0,0\n", &err), 4);
+  EXPECT_NE(err.find("prior.csv:3: column 'image': 'a.png' has a row already"), std::string::npos)
+      << err;
 }
 
 }  // namespace
