@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "core/vision/linear_sampling.hpp"
+
 namespace cubexr::vision {
 namespace {
 
@@ -15,22 +17,6 @@ constexpr double kOutlierFloorPx = 0.2;    // crossings closer than this to the 
 constexpr double kOutlierSigmas = 3.0;     // ... and those within this many RMS residuals
 constexpr int kMinCrossingsPerSide = 4;
 constexpr double kMaxStepToCrossingPx = 1.0;  // area-based step vs. 50 % crossing: one edge
-
-// Linearised intensity at a real-valued pixel position (OpenCV convention: pixel centres at
-// integers), bilinear between the four linearised neighbours: the image is an area sample of
-// linear light passed through the tone curve, so it is undone per pixel before interpolating.
-// The caller keeps (x, y) inside [0, cols - 1) x [0, rows - 1).
-float sample_linear(const cv::Mat& gray, const float* lut, double x, double y) {
-  const int x0 = static_cast<int>(x);
-  const int y0 = static_cast<int>(y);
-  const float fx = static_cast<float>(x - x0);
-  const float fy = static_cast<float>(y - y0);
-  const uchar* row0 = gray.ptr<uchar>(y0) + x0;
-  const uchar* row1 = gray.ptr<uchar>(y0 + 1) + x0;
-  const float top = lut[row0[0]] + fx * (lut[row0[1]] - lut[row0[0]]);
-  const float bottom = lut[row1[0]] + fx * (lut[row1[1]] - lut[row1[0]]);
-  return top + fy * (bottom - top);
-}
 
 // Where a step from `black` to `white` sits along the profile. The profile's area above the
 // black level fixes it: for an edge blurred by any point-spread function that conserves light

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "core/vision/linear_sampling.hpp"
 #include "core/vision/marker_image.hpp"
 
 namespace cubexr::vision {
@@ -18,21 +19,6 @@ constexpr int kAcrossSamples = 2;  // pattern samples per model profile step (at
 constexpr double kSmearStepPx = 2.0;  // spacing of the pattern samples along the smear
 constexpr size_t kCoarseStride = 3;   // the coarse search uses every third sample
 constexpr double kMinObservedVariance = 1e-6;  // a flat observed window: no edge (a finger)
-
-// Linearised intensity at a real position, bilinear between linearised neighbours (as
-// corner_refinement's sampling: the tone curve is undone per pixel before interpolating).
-// The caller keeps (x, y) inside [0, cols - 1) x [0, rows - 1).
-float sample_linear(const cv::Mat& gray, const float* lut, double x, double y) {
-  const int x0 = static_cast<int>(x);
-  const int y0 = static_cast<int>(y);
-  const float fx = static_cast<float>(x - x0);
-  const float fy = static_cast<float>(y - y0);
-  const uchar* row0 = gray.ptr<uchar>(y0) + x0;
-  const uchar* row1 = gray.ptr<uchar>(y0 + 1) + x0;
-  const float top = lut[row0[0]] + fx * (lut[row0[1]] - lut[row0[0]]);
-  const float bottom = lut[row1[0]] + fx * (lut[row1[1]] - lut[row1[0]]);
-  return top + fy * (bottom - top);
-}
 
 bool inside(const cv::Mat& gray, double x, double y) {
   return x >= 0.0 && y >= 0.0 && x < gray.cols - 1 && y < gray.rows - 1;

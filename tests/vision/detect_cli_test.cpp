@@ -29,6 +29,23 @@ namespace fs = std::filesystem;
 using cubexr::vision::CameraIntrinsics;
 using cubexr::vision::CubeModel;
 
+// A corner of the cube towards the camera (three faces), 0.5 m away.
+Eigen::Isometry3d three_faces_at_half_a_metre() {
+  Eigen::Isometry3d T_C_B = Eigen::Isometry3d::Identity();
+  T_C_B.linear() = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) *
+                    Eigen::AngleAxisd(2.4, Eigen::Vector3d(1, -1, 0).normalized()))
+                       .toRotationMatrix();
+  T_C_B.translation() = Eigen::Vector3d(0.02, -0.01, 0.5);
+  return T_C_B;
+}
+
+cubexr::sim::RenderParams plain_render() {
+  cubexr::sim::RenderParams rp;
+  rp.blur_px = 0.6;
+  rp.read_noise = 2.0 / 255.0;
+  return rp;
+}
+
 class DetectCliTest : public ::testing::Test {
  protected:
 
@@ -59,14 +76,8 @@ class DetectCliTest : public ::testing::Test {
 TEST_F(DetectCliTest, WritesOneRowPerImageWithThePose) {
   const CameraIntrinsics cam = cubexr::vision::load_intrinsics(manifest_ + "/camera-default.yaml");
   const cubexr::sim::CubeRenderer renderer(CubeModel::default_model(), cam);
-  Eigen::Isometry3d T_C_B = Eigen::Isometry3d::Identity();
-  T_C_B.linear() = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) *
-                    Eigen::AngleAxisd(2.4, Eigen::Vector3d(1, -1, 0).normalized()))
-                       .toRotationMatrix();
-  T_C_B.translation() = Eigen::Vector3d(0.02, -0.01, 0.5);
-  cubexr::sim::RenderParams rp;
-  rp.blur_px = 0.6;
-  rp.read_noise = 2.0 / 255.0;
+  const Eigen::Isometry3d T_C_B = three_faces_at_half_a_metre();
+  const cubexr::sim::RenderParams rp = plain_render();
   const std::string with_cube = (dir_ / "cube.png").string();
   ASSERT_TRUE(cv::imwrite(with_cube, renderer.render(T_C_B, rp)));
   Eigen::Isometry3d away = Eigen::Isometry3d::Identity();
@@ -236,14 +247,8 @@ TEST_F(DetectCliTest, PriorRunsTheTrackingModeThroughFingers) {
   const CubeModel cube = CubeModel::default_model();
   const cubexr::sim::CubeRenderer renderer(cube, cam);
   std::mt19937_64 rng(14);
-  Eigen::Isometry3d T_C_B = Eigen::Isometry3d::Identity();
-  T_C_B.linear() = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) *
-                    Eigen::AngleAxisd(2.4, Eigen::Vector3d(1, -1, 0).normalized()))
-                       .toRotationMatrix();
-  T_C_B.translation() = Eigen::Vector3d(0.02, -0.01, 0.5);
-  cubexr::sim::RenderParams rp;
-  rp.blur_px = 0.6;
-  rp.read_noise = 2.0 / 255.0;
+  const Eigen::Isometry3d T_C_B = three_faces_at_half_a_metre();
+  const cubexr::sim::RenderParams rp = plain_render();
   cv::Mat image = renderer.render(T_C_B, rp);
   cubexr::test_support::FingerBarParams bars;
   bars.width_min_m = bars.width_max_m = 0.020;
