@@ -332,8 +332,6 @@ void in_hand(const Options& o) {
 
       const auto& d = edges.detect(image, predicted, std::nullopt, predicted_motion);
       score(e_edges, wrong[0], d.pose.ok, truth, d.pose.q_C_B, d.pose.p_C_B);
-      if (std::getenv("IN_HAND_DEBUG") && d.pose.ok && (e_edges.position_mm.back() > 5 || e_edges.orientation_deg.back() > 2))
-        std::printf("frame %d path %d samples %d inliers %d corners %d rms %.2f coarse %d smear %.1f err %.1f mm %.1f deg\n", i, static_cast<int>(d.path), d.edges.samples, d.edges.inliers, d.edges.decoded_corners, d.edges.rms_px, d.edges.coarse_search, rp.v_C_m_s.norm() * 0.01 * 900 / 0.5, e_edges.position_mm.back(), e_edges.orientation_deg.back());
       const auto& r = rois.detect(image, predicted);
       score(e_rois, wrong[1], r.pose.ok, truth, r.pose.q_C_B, r.pose.p_C_B);
       const auto& f = frame_by_frame.detect(image);
