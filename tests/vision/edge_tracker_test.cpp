@@ -157,6 +157,32 @@ TEST_F(EdgeTrackerTest, CleanFrameTrackedByEdgesWithinAMillimetreAndACovariance)
   EXPECT_LT(std::sqrt(d.pose.covariance.bottomRightCorner<3, 3>().trace()), 0.01);
 }
 
+// The edges are projected and their normals taken through the full camera model.
+TEST_F(EdgeTrackerTest, StrongLensDistortionWithFingers) {
+  CameraIntrinsics distorted = CameraIntrinsics::ideal(1280, 720, 900.0);
+  distorted.camera_matrix(0, 2) = 652.0;
+  distorted.camera_matrix(1, 2) = 351.0;
+  distorted.distortion = cv::Vec<double, 5>(-0.25, 0.08, 0.001, -0.0005, 0.0);
+  const sim::CubeRenderer renderer(cube_, distorted);
+  CubeDetector tracking(cube_, distorted);
+  std::mt19937_64 rng(144);
+  int tracked = 0;
+  for (int i = 0; i < 5; ++i) {
+    // Off-centre, where the distortion is strong.
+    Eigen::Isometry3d truth = random_pose(rng, 0.5, distorted);
+    truth.translation().x() = (i % 2 == 0 ? 0.15 : -0.15);
+    cv::Mat image = renderer.render(truth, render_params(static_cast<uint64_t>(400 + i)));
+    test_support::draw_finger_bars(image, truth, distorted, cube_.edge_m, rng);
+    const CubeDetection& d =
+        tracking.detect(image, test_support::perturbed(truth, 0.010, 3.0 * kDeg, rng));
+    if (!d.pose.ok) continue;
+    ++tracked;
+    EXPECT_LT(position_error_m(d.pose, truth), 0.003) << i;
+    EXPECT_LT(angle_error_rad(d.pose, truth), 1.0 * kDeg) << i;
+  }
+  EXPECT_GE(tracked, 4);
+}
+
 TEST_F(EdgeTrackerTest, BadInputThrows) {
   EdgeTracker tracker(cube_, cam_);
   const cv::Mat lut = make_linearisation_lut(2.2);
