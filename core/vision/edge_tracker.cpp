@@ -75,7 +75,11 @@ EdgeTracker::EdgeTracker(CubeModel model, CameraIntrinsics intrinsics, EdgeTrack
     p.marker_id = model_.faces[f].marker_id;
     p.cells = cells;
     p.white.assign(static_cast<size_t>(cells * cells), 1);
-    if (p.marker_id >= 0) {
+    // The seed marker is not a grid of cells (a square in a square, an orientation dot): only
+    // its outer square is modelled, the inside taken as black.
+    if (p.marker_id >= 0 && model_.family.kind == MarkerKind::kSeed) {
+      std::fill(p.white.begin(), p.white.end(), 0);
+    } else if (p.marker_id >= 0) {
       const cv::Mat image = marker_image(model_.family, p.marker_id, 1);
       for (int r = 0; r < cells; ++r) {
         for (int c = 0; c < cells; ++c) {

@@ -183,6 +183,29 @@ TEST_F(EdgeTrackerTest, StrongLensDistortionWithFingers) {
   EXPECT_GE(tracked, 4);
 }
 
+// Every family: AprilTag's bit grid, the seed marker's outer square (its inside is no grid).
+TEST_F(EdgeTrackerTest, OtherMarkerFamiliesTrackedOrRefusedNeverWrong) {
+  for (const char* spec : {"apriltag:36h11", "seed:cubexr256"}) {
+    CubeModel cube = cube_;
+    cube.family = parse_marker_family(spec);
+    const sim::CubeRenderer renderer(cube, cam_);
+    CubeDetector tracking(cube, cam_);
+    std::mt19937_64 rng(145);
+    int by_edges = 0;
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Isometry3d truth = random_pose(rng, 0.5, cam_);
+      const cv::Mat image = renderer.render(truth, render_params(static_cast<uint64_t>(500 + i)));
+      const CubeDetection& d =
+          tracking.detect(image, test_support::perturbed(truth, 0.010, 3.0 * kDeg, rng));
+      if (!d.pose.ok) continue;
+      by_edges += d.path == DetectionPath::kEdgeTracking ? 1 : 0;
+      EXPECT_LT(position_error_m(d.pose, truth), 0.002) << spec << " " << i;
+      EXPECT_LT(angle_error_rad(d.pose, truth), 1.0 * kDeg) << spec << " " << i;
+    }
+    EXPECT_GE(by_edges, 2) << spec;
+  }
+}
+
 TEST_F(EdgeTrackerTest, BadInputThrows) {
   EdgeTracker tracker(cube_, cam_);
   const cv::Mat lut = make_linearisation_lut(2.2);
