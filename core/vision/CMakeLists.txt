@@ -15,6 +15,7 @@ add_library(cubexr_vision STATIC
   aruco_detector.cpp
   apriltag_detector.cpp
   corner_refinement.cpp
+  edge_bias.cpp
   roi_search.cpp
   library_quad_check.cpp
   marker_detector_factory.cpp

@@ -130,6 +130,39 @@ cv::Mat make_linearisation_lut(double gamma) {
   return lut;
 }
 
+bool locate_edge_crossing(const cv::Mat& gray, const float* linear_lut, cv::Point2d on_edge,
+                          cv::Point2d dark_to_light, double half_px, std::vector<float>& profile,
+                          cv::Point2d& crossing) {
+  const int n_steps = 2 * static_cast<int>(std::ceil(half_px / kProfileStepPx)) + 1;
+  const double half = kProfileStepPx * (n_steps - 1) / 2;
+  const int n_level = std::max(1, n_steps / 6);  // samples averaged at each end for the levels
+  const double x_max = gray.cols - 1.001;
+  const double y_max = gray.rows - 1.001;
+  const cv::Point2d start = on_edge - half * dark_to_light;  // the dark side
+  const cv::Point2d end = on_edge + half * dark_to_light;    // the light side
+  if (std::min(start.x, end.x) < 0 || std::max(start.x, end.x) > x_max ||
+      std::min(start.y, end.y) < 0 || std::max(start.y, end.y) > y_max) {
+    return false;
+  }
+  profile.resize(static_cast<size_t>(n_steps));
+  for (int k = 0; k < n_steps; ++k) {
+    const cv::Point2d p = start + (k * kProfileStepPx) * dark_to_light;
+    profile[static_cast<size_t>(k)] = sample_linear(gray, linear_lut, p.x, p.y);
+  }
+  double black = 0, white = 0;
+  for (int k = 0; k < n_level; ++k) {
+    black += profile[static_cast<size_t>(k)];
+    white += profile[static_cast<size_t>(n_steps - 1 - k)];
+  }
+  black /= n_level;
+  white /= n_level;
+  if (white - black < kMinContrast) return false;
+  double along = 0;
+  if (!locate_step(profile, black, white, along)) return false;
+  crossing = start + along * dark_to_light;
+  return true;
+}
+
 EdgeRefinementResult refine_corners_by_edges(const cv::Mat& gray,
                                              std::array<cv::Point2d, 4>& corners_px,
                                              const CameraIntrinsics* intrinsics,
@@ -159,13 +192,7 @@ EdgeRefinementResult refine_corners_by_edges(const cv::Mat& gray,
   cv::Point2d centre(0, 0);
   for (const cv::Point2d& c : corners_px) centre += 0.25 * c;
 
-  const int n_steps = 2 * static_cast<int>(std::ceil(params.profile_half_px / kProfileStepPx)) + 1;
-  const double half = kProfileStepPx * (n_steps - 1) / 2;
-  const int n_level = std::max(1, n_steps / 6);  // samples averaged at each end for the levels
-  const double x_max = gray.cols - 1.001;
-  const double y_max = gray.rows - 1.001;
-
-  std::vector<float> profile(static_cast<size_t>(n_steps));
+  std::vector<float> profile;
   std::vector<cv::Point2d> crossings;
   std::vector<cv::Point2d> undistorted;
   std::array<Line, 4> lines;
@@ -186,28 +213,11 @@ EdgeRefinementResult refine_corners_by_edges(const cv::Mat& gray,
     for (int s = 0; s < params.samples_per_edge; ++s) {
       const double t = params.edge_margin + (1.0 - 2.0 * params.edge_margin) * (s + 0.5) /
                                                 params.samples_per_edge;
-      const cv::Point2d on_edge = a + t * ab;
-      const cv::Point2d start = on_edge - half * outward;  // inside: the black border
-      const cv::Point2d end = on_edge + half * outward;    // outside: the white margin
-      if (std::min(start.x, end.x) < 0 || std::max(start.x, end.x) > x_max ||
-          std::min(start.y, end.y) < 0 || std::max(start.y, end.y) > y_max) {
-        continue;
+      cv::Point2d crossing;
+      if (locate_edge_crossing(gray, lut, a + t * ab, outward, params.profile_half_px, profile,
+                               crossing)) {
+        crossings.push_back(crossing);  // the profile runs from the black border outwards
       }
-      for (int k = 0; k < n_steps; ++k) {
-        const cv::Point2d p = start + (k * kProfileStepPx) * outward;
-        profile[static_cast<size_t>(k)] = sample_linear(gray, lut, p.x, p.y);
-      }
-      double black = 0, white = 0;
-      for (int k = 0; k < n_level; ++k) {
-        black += profile[static_cast<size_t>(k)];
-        white += profile[static_cast<size_t>(n_steps - 1 - k)];
-      }
-      black /= n_level;
-      white /= n_level;
-      if (white - black < kMinContrast) continue;
-      double best = 0;
-      if (!locate_step(profile, black, white, best)) continue;
-      crossings.push_back(start + best * outward);
     }
     // Lines are straight only in the ideal pinhole image.
     if (intrinsics != nullptr) {
@@ -249,6 +259,10 @@ EdgeRefinementResult refine_corners_by_edges(const cv::Mat& gray,
   return result;
 }
 
+double marker_profile_half_px(double cell_px) {
+  return std::clamp(0.45 * cell_px, 1.5, EdgeRefinementParams{}.profile_half_px);
+}
+
 MarkerRefinement refine_marker_corners(const cv::Mat& gray, std::array<cv::Point2d, 4>& corners_px,
                                        int cells, const CameraIntrinsics* intrinsics,
                                        const cv::Mat& linear_lut) {
@@ -267,7 +281,7 @@ MarkerRefinement refine_marker_corners(const cv::Mat& gray, std::array<cv::Point
   if (!(side > 0) || cells < 3) return out;
   const double cell_px = side / cells;
   EdgeRefinementParams p;
-  p.profile_half_px = std::clamp(0.45 * cell_px, 1.5, p.profile_half_px);
+  p.profile_half_px = marker_profile_half_px(cell_px);
   p.max_shift_px = std::max(p.max_shift_px, 0.6 * cell_px);
   std::array<cv::Point2d, 4> refined = corners_px;
   if (!refine_corners_by_edges(gray, refined, intrinsics, p, &linear_lut).ok) return out;

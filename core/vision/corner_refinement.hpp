@@ -10,6 +10,7 @@
 
 #include <array>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "core/vision/camera_model.hpp"
 
@@ -40,6 +41,15 @@ EdgeRefinementResult refine_corners_by_edges(const cv::Mat& gray,
 
 cv::Mat make_linearisation_lut(double gamma);
 
+// One profile across an edge: sampled on linearised intensity (`linear_lut`: 256 floats) from
+// `on_edge - half_px * dark_to_light` (the dark side) to `on_edge + half_px * dark_to_light`
+// (unit direction, towards the light side), the step located as refine_corners_by_edges does.
+// false: the profile leaves the image, has too little contrast or is not one clean step.
+// `profile` is a scratch buffer (resized, reused).
+bool locate_edge_crossing(const cv::Mat& gray, const float* linear_lut, cv::Point2d on_edge,
+                          cv::Point2d dark_to_light, double half_px, std::vector<float>& profile,
+                          cv::Point2d& crossing);
+
 // How the marker detectors use it, on a quad a library found for a marker with `cells` cells
 // across its black square (MarkerFamily::cells): profiles sized to stay within the one-cell
 // border and the margin; a first pass that may move a corner by up to 0.6 cell (a corner the
@@ -51,6 +61,9 @@ struct MarkerRefinement {
   double corner_sigma_px = 0;  // 1-sigma corner uncertainty from the edge-fit residual
   double max_shift_px = 0;     // largest corner move from the library's quad
 };
+// The profile half-length those passes use for a marker whose cells are `cell_px` wide: within
+// the one-cell border, at most EdgeRefinementParams::profile_half_px.
+double marker_profile_half_px(double cell_px);
 MarkerRefinement refine_marker_corners(const cv::Mat& gray, std::array<cv::Point2d, 4>& corners_px,
                                        int cells, const CameraIntrinsics* intrinsics,
                                        const cv::Mat& linear_lut);

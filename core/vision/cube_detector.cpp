@@ -11,7 +11,8 @@ namespace cubexr::vision {
 CubeDetector::CubeDetector(CubeModel model, CameraIntrinsics intrinsics, CubeDetectorParams params)
     : params_(params),
       estimator_(std::move(model), std::move(intrinsics), params.pose),
-      lut_(make_linearisation_lut(params.markers.gamma)) {
+      lut_(make_linearisation_lut(params.markers.gamma)),
+      edge_bias_(estimator_.model().family, &estimator_.intrinsics(), params.edge_bias) {
   DetectorParams raw = params_.markers;
   raw.refine_edges = false;  // refined here, so that a marker whose edges fail is dropped
   markers_ = make_marker_detector(estimator_.model().family, raw, &estimator_.intrinsics());
@@ -21,6 +22,7 @@ void CubeDetector::find_markers(const cv::Mat& gray, std::span<const cv::Rect> r
   markers_->detect(gray, last_.markers, rois);
   if (!params_.markers.refine_edges || last_.markers.empty()) return;
   const int cells = estimator_.model().family.cells();
+  edge_bias_.begin_frame();
   for (MarkerObservation& m : last_.markers) {
     const MarkerRefinement r =
         refine_marker_corners(gray, m.corners_px, cells, &estimator_.intrinsics(), lut_);
@@ -28,7 +30,9 @@ void CubeDetector::find_markers(const cv::Mat& gray, std::span<const cv::Rect> r
     // detector's corners stay, weighted as what they are, so the joint pose barely leans on
     // them but a marker that is all there is still counts.
     m.corner_sigma_px = r.ok ? r.corner_sigma_px : params_.unrefined_corner_sigma_px;
+    if (r.ok) edge_bias_.measure(gray, m, lut_);
   }
+  edge_bias_.apply(last_.markers);
 }
 
 const CubeDetection& CubeDetector::detect(const cv::Mat& image,

@@ -13,6 +13,7 @@
 #include "core/vision/cube_model.hpp"
 #include "core/vision/corner_refinement.hpp"
 #include "core/vision/cube_pose.hpp"
+#include "core/vision/edge_bias.hpp"
 #include "core/vision/marker_detector.hpp"
 #include "core/vision/pose_types.hpp"
 
@@ -20,9 +21,13 @@ namespace cubexr::vision {
 
 struct CubeDetectorParams {
   // markers.refine_edges is applied here, after detection; markers whose edges do not give a
-  // clean quad keep the detector's corners with unrefined_corner_sigma_px. markers.gamma must be the camera's: a wrong tone curve moves every
-  // edge (assuming 2.2 on a linear camera: ~0.4 px at blur 0.6 px, millimetres of depth).
+  // clean quad keep the detector's corners with unrefined_corner_sigma_px. markers.gamma is the linearisation; a wrong tone curve moves every
+  // edge (assuming 2.2 on a linear camera: ~0.3 px at blur 0.6 px), which edge_bias removes.
   DetectorParams markers;
+  // The edges' bias from the tone curve and sharpening, measured on each marker's own pattern
+  // and removed from its refined corners (edge_bias.hpp): the pose does not depend on
+  // markers.gamma being the camera's.
+  EdgeBiasParams edge_bias;
   double unrefined_corner_sigma_px = 0.7;
   CubePoseParams pose;
   // Tracking mode: each predicted face's box grows by margin_px + margin_fraction of its size
@@ -52,6 +57,8 @@ class CubeDetector {
 
   const CubePoseEstimator& estimator() const { return estimator_; }
   const CubeDetection& last() const { return last_; }
+  // The edge bias of the last frame and the running per-camera estimate (edge_bias.hpp).
+  const EdgeBiasCorrector& edge_bias() const { return edge_bias_; }
 
  private:
   void find_markers(const cv::Mat& gray, std::span<const cv::Rect> rois);
@@ -63,6 +70,7 @@ class CubeDetector {
   std::vector<cv::Rect> rois_;
   CubeDetection last_;
   cv::Mat lut_;  // linearisation of markers.gamma
+  EdgeBiasCorrector edge_bias_;
 };
 
 }  // namespace cubexr::vision

@@ -1,0 +1,354 @@
+#include "core/vision/edge_bias.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "core/vision/corner_refinement.hpp"
+#include "core/vision/marker_image.hpp"
+#include "core/vision/seed_marker.hpp"
+
+namespace cubexr::vision {
+namespace {
+
+// A crossing farther than this fraction of a cell from its predicted edge caught something else.
+constexpr double kMaxResidualCells = 0.3;
+// Profiles per cell of an edge: two where the cell leaves room away from its ends (the
+// perpendicular edges of the neighbouring cells), else one in the middle.
+constexpr double kTwoSamplesMinCellPx = 12.0;
+constexpr int kIterations = 3;
+
+bool is_grid_family(const MarkerFamily& family) { return family.kind != MarkerKind::kSeed; }
+
+// The homography of the marker square [0, n]^2 (corner order of MarkerObservation) onto `quad`.
+Eigen::Matrix3d square_to_quad(double n, const std::array<cv::Point2d, 4>& quad) {
+  const double square[4][2] = {{0, 0}, {n, 0}, {n, n}, {0, n}};
+  Eigen::Matrix<double, 8, 8> A;
+  Eigen::Matrix<double, 8, 1> b;
+  for (int i = 0; i < 4; ++i) {
+    const double X = square[i][0], Y = square[i][1];
+    const double x = quad[static_cast<size_t>(i)].x, y = quad[static_cast<size_t>(i)].y;
+    A.row(2 * i) << X, Y, 1, 0, 0, 0, -x * X, -x * Y;
+    A.row(2 * i + 1) << 0, 0, 0, X, Y, 1, -y * X, -y * Y;
+    b(2 * i) = x;
+    b(2 * i + 1) = y;
+  }
+  const Eigen::Matrix<double, 8, 1> h = A.partialPivLu().solve(b);
+  Eigen::Matrix3d H;
+  H << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), 1.0;
+  return H;
+}
+
+cv::Point2d map_point(const Eigen::Matrix3d& H, double X, double Y) {
+  const Eigen::Vector3d p = H * Eigen::Vector3d(X, Y, 1.0);
+  return {p.x() / p.z(), p.y() / p.z()};
+}
+
+// Each side of the (undistorted) quad moved inwards by `d` pixels.
+std::array<cv::Point2d, 4> shrink_quad(const std::array<cv::Point2d, 4>& q, double d) {
+  cv::Point2d centre(0, 0);
+  for (const cv::Point2d& c : q) centre += 0.25 * c;
+  std::array<Eigen::Vector3d, 4> lines;
+  for (size_t i = 0; i < 4; ++i) {
+    const cv::Point2d a = q[i], b = q[(i + 1) % 4];
+    const cv::Point2d dir = (b - a) / std::hypot(b.x - a.x, b.y - a.y);
+    cv::Point2d inward(-dir.y, dir.x);
+    if ((centre - a).dot(inward) < 0) inward = -inward;
+    const cv::Point2d a2 = a + d * inward, b2 = b + d * inward;
+    lines[i] = Eigen::Vector3d(a2.x, a2.y, 1.0).cross(Eigen::Vector3d(b2.x, b2.y, 1.0));
+  }
+  std::array<cv::Point2d, 4> out;
+  for (size_t i = 0; i < 4; ++i) {
+    // Corner i joins side i - 1 and side i.
+    const Eigen::Vector3d c = lines[(i + 3) % 4].cross(lines[i]);
+    out[i] = {c.x() / c.z(), c.y() / c.z()};
+  }
+  return out;
+}
+
+// remove_edge_bias with the caller's buffers.
+void shift_outer_edges(std::array<cv::Point2d, 4>& corners_px, double bias_px,
+                       const CameraIntrinsics* intrinsics, std::vector<cv::Point2d>& in,
+                       std::vector<cv::Point2d>& out) {
+  const bool distorted = intrinsics != nullptr && intrinsics->has_distortion();
+  std::array<cv::Point2d, 4> quad = corners_px;
+  if (distorted) {
+    in.assign(quad.begin(), quad.end());
+    undistort_pixels(*intrinsics, in, out);
+    std::copy(out.begin(), out.end(), quad.begin());
+  }
+  quad = shrink_quad(quad, bias_px);
+  if (distorted) {
+    in.assign(quad.begin(), quad.end());
+    distort_pixels(*intrinsics, in, out);
+    std::copy(out.begin(), out.end(), quad.begin());
+  }
+  corners_px = quad;
+}
+
+std::vector<PatternEdge> grid_edges(const cv::Mat& cells_image) {
+  const int n = cells_image.rows;
+  const auto white = [&](int row, int col) { return cells_image.at<uchar>(row, col) > 127; };
+  std::vector<PatternEdge> edges;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j + 1 < n; ++j) {
+      // Between the cells at (x, y) = (j, i) and (j + 1, i): the edge x = j + 1, y in [i, i + 1].
+      if (white(i, j) != white(i, j + 1)) {
+        edges.push_back({true, j + 1.0, double(i), i + 1.0, white(i, j + 1) ? 1 : -1});
+      }
+      // Between the cells at (i, j) and (i, j + 1): the edge y = j + 1, x in [i, i + 1].
+      if (white(j, i) != white(j + 1, i)) {
+        edges.push_back({false, j + 1.0, double(i), i + 1.0, white(j + 1, i) ? 1 : -1});
+      }
+    }
+  }
+  return edges;
+}
+
+std::vector<PatternEdge> seed_edges() {
+  // The inner square's sides, their middle three units (clear of the orientation dot, whose
+  // disc comes within 0.4 of the side near the top-left corner, and of the corners).
+  using namespace seed_marker;
+  const double from = 3.5, to = 6.5;
+  return {{true, kInnerMin, from, to, 1},
+          {true, kInnerMax, from, to, -1},
+          {false, kInnerMin, from, to, 1},
+          {false, kInnerMax, from, to, -1}};
+}
+
+}  // namespace
+
+std::vector<PatternEdge> marker_pattern_edges(const MarkerFamily& family, int id) {
+  if (!is_grid_family(family)) {
+    if (id < 0 || id >= family.id_count()) {
+      throw std::invalid_argument("marker_pattern_edges: id " + std::to_string(id) + " for " +
+                                  family.spec() + ": expected 0.." +
+                                  std::to_string(family.id_count() - 1));
+    }
+    return seed_edges();
+  }
+  return grid_edges(marker_image(family, id, 1));
+}
+
+void remove_edge_bias(std::array<cv::Point2d, 4>& corners_px, double bias_px,
+                      const CameraIntrinsics* intrinsics) {
+  std::vector<cv::Point2d> in, out;
+  shift_outer_edges(corners_px, bias_px, intrinsics, in, out);
+}
+
+EdgeBiasCorrector::EdgeBiasCorrector(const MarkerFamily& family,
+                                     const CameraIntrinsics* intrinsics, EdgeBiasParams params)
+    : params_(params), intrinsics_(intrinsics), cells_(family.cells()) {
+  if (params_.min_crossings < 2 || !(params_.max_bias_cells > 0) ||
+      !(params_.running_weight > 0 && params_.running_weight <= 1) ||
+      !(params_.outlier_floor_px >= 0) || !(params_.outlier_sigmas > 0)) {
+    throw std::invalid_argument(
+        "EdgeBiasCorrector: expected EdgeBiasParams.min_crossings >= 2, max_bias_cells > 0, "
+        "running_weight in (0, 1], outlier_floor_px >= 0 and outlier_sigmas > 0");
+  }
+  if (!params_.enabled) return;
+  edges_by_id_.resize(static_cast<size_t>(family.id_count()));
+  for (int id = 0; id < family.id_count(); ++id) {
+    edges_by_id_[static_cast<size_t>(id)] = marker_pattern_edges(family, id);
+  }
+}
+
+double EdgeBiasCorrector::residual_px(const Eigen::Matrix3d& H_inv, const Crossing& k) const {
+  // The edge x = c in the image: the line l_m^T H^-1 p = 0 with l_m = (1, 0, -c); its value at
+  // p is w (x - c) for H^-1 p = w (x, y, 1), so sign(w) makes +x positive.
+  const Eigen::Vector3d l_m = k.edge->constant_x ? Eigen::Vector3d(1, 0, -k.edge->c)
+                                                 : Eigen::Vector3d(0, 1, -k.edge->c);
+  const Eigen::Vector3d l = H_inv.transpose() * l_m;
+  const Eigen::Vector3d p(k.point_px.x, k.point_px.y, 1.0);
+  const double w = (H_inv * p).z();
+  return (w < 0 ? -1.0 : 1.0) * l.dot(p) / std::hypot(l.x(), l.y());
+}
+
+EdgeBiasEstimate EdgeBiasCorrector::measure_marker(const cv::Mat& gray,
+                                                   const std::array<cv::Point2d, 4>& corners_px,
+                                                   int id, const cv::Mat& linear_lut) {
+  EdgeBiasEstimate out;
+  if (!params_.enabled || id < 0 || id >= static_cast<int>(edges_by_id_.size()) ||
+      linear_lut.type() != CV_32F || linear_lut.total() != 256 || !linear_lut.isContinuous()) {
+    return out;
+  }
+  const bool distorted = intrinsics_ != nullptr && intrinsics_->has_distortion();
+  std::array<cv::Point2d, 4> quad = corners_px;
+  if (distorted) {
+    distorted_.assign(quad.begin(), quad.end());
+    undistort_pixels(*intrinsics_, distorted_, undistorted_);
+    std::copy(undistorted_.begin(), undistorted_.end(), quad.begin());
+  }
+  double side = 1e300;
+  for (size_t i = 0; i < 4; ++i) {
+    const cv::Point2d d = quad[(i + 1) % 4] - quad[i];
+    side = std::min(side, std::hypot(d.x, d.y));
+  }
+  const double n = cells_;
+  const double cell_px = side / n;
+  if (!(cell_px > 1.0)) return out;
+  const double half_px = marker_profile_half_px(cell_px);
+
+  // Profile positions on the edges the quad predicts, and the direction across each (+x or +y
+  // of the marker, perpendicular to the edge's image), in the undistorted image.
+  const Eigen::Matrix3d H0 = square_to_quad(n, quad);
+  const bool two = cell_px >= kTwoSamplesMinCellPx;
+  const double fractions[2] = {two ? 0.3 : 0.5, 0.7};
+  samples_.clear();
+  sample_edges_.clear();
+  for (const PatternEdge& e : edges_by_id_[static_cast<size_t>(id)]) {
+    for (double unit = e.from; unit + 0.5 < e.to + 1e-9; unit += 1.0) {
+      for (int f = 0; f < (two ? 2 : 1); ++f) {
+        const double along = unit + fractions[f];
+        const double X = e.constant_x ? e.c : along, Y = e.constant_x ? along : e.c;
+        const cv::Point2d p = map_point(H0, X, Y);
+        const cv::Point2d tangent = e.constant_x ? map_point(H0, X, Y + 0.1) - p
+                                                 : map_point(H0, X + 0.1, Y) - p;
+        const cv::Point2d across = e.constant_x ? map_point(H0, X + 0.1, Y) - p
+                                                : map_point(H0, X, Y + 0.1) - p;
+        cv::Point2d normal(-tangent.y, tangent.x);
+        normal /= std::hypot(normal.x, normal.y);
+        if (normal.dot(across) < 0) normal = -normal;
+        samples_.push_back(p);
+        samples_.push_back(p + normal);
+        sample_edges_.push_back(&e);
+      }
+    }
+  }
+  if (distorted) {
+    distort_pixels(*intrinsics_, samples_, distorted_);
+  } else {
+    distorted_ = samples_;
+  }
+  // The profiles, in the image as it is (distorted).
+  sample_steps_.clear();
+  crossings_.clear();
+  for (size_t i = 0; i < sample_edges_.size(); ++i) {
+    const cv::Point2d p = distorted_[2 * i];
+    cv::Point2d dir = distorted_[2 * i + 1] - p;
+    dir *= sample_edges_[i]->white_side / std::hypot(dir.x, dir.y);
+    cv::Point2d crossing;
+    if (locate_edge_crossing(gray, linear_lut.ptr<float>(), p, dir, half_px, profile_,
+                             crossing)) {
+      sample_steps_.push_back(crossing);
+      crossings_.push_back({crossing, sample_edges_[i]});
+    }
+  }
+  if (distorted) {
+    undistort_pixels(*intrinsics_, sample_steps_, undistorted_);
+    for (size_t i = 0; i < crossings_.size(); ++i) crossings_[i].point_px = undistorted_[i];
+  }
+  // Gross misses (a neighbouring edge, an occluder) against the quad as it is.
+  const Eigen::Matrix3d H0_inv = H0.inverse();
+  std::erase_if(crossings_, [&](const Crossing& k) {
+    return std::abs(residual_px(H0_inv, k)) > kMaxResidualCells * cell_px;
+  });
+
+  // r - s δ_applied = a (δ - δ_applied), a = s + 1 - 2c/n, against the quad moved by δ_applied.
+  double bias = 0, sum_aa = 0, rms = 0;
+  for (int iter = 0; iter < kIterations; ++iter) {
+    const Eigen::Matrix3d H_inv =
+        iter == 0 ? H0_inv : square_to_quad(n, shrink_quad(quad, bias)).inverse();
+    residuals_.resize(crossings_.size());
+    double sum_ay = 0;
+    sum_aa = 0;
+    for (size_t k = 0; k < crossings_.size(); ++k) {
+      const PatternEdge& e = *crossings_[k].edge;
+      const double a = e.white_side + 1.0 - 2.0 * e.c / n;
+      residuals_[k] = residual_px(H_inv, crossings_[k]) - e.white_side * bias;
+      sum_ay += a * residuals_[k];
+      sum_aa += a * a;
+    }
+    if (crossings_.size() < 2 || !(sum_aa > 0)) return out;
+    double step = sum_ay / sum_aa;
+    // The scatter about the model; on the first pass, crossings far off it are dropped.
+    const auto scatter = [&](double s) {
+      double ss = 0;
+      for (size_t k = 0; k < crossings_.size(); ++k) {
+        const PatternEdge& e = *crossings_[k].edge;
+        const double res = residuals_[k] - (e.white_side + 1.0 - 2.0 * e.c / n) * s;
+        ss += res * res;
+      }
+      return std::sqrt(ss / static_cast<double>(crossings_.size()));
+    };
+    rms = scatter(step);
+    if (iter == 0) {
+      const double limit = std::max(params_.outlier_floor_px, params_.outlier_sigmas * rms);
+      size_t kept = 0;
+      sum_ay = sum_aa = 0;
+      for (size_t k = 0; k < crossings_.size(); ++k) {
+        const PatternEdge& e = *crossings_[k].edge;
+        const double a = e.white_side + 1.0 - 2.0 * e.c / n;
+        if (std::abs(residuals_[k] - a * step) > limit) continue;
+        crossings_[kept] = crossings_[k];
+        residuals_[kept] = residuals_[k];
+        ++kept;
+        sum_ay += a * residuals_[k];
+        sum_aa += a * a;
+      }
+      crossings_.resize(kept);
+      residuals_.resize(kept);
+      if (kept < 2 || !(sum_aa > 0)) return out;
+      step = sum_ay / sum_aa;
+      rms = scatter(step);
+    }
+    bias += step;
+  }
+  out.bias_px = bias;
+  out.crossings = static_cast<int>(crossings_.size());
+  out.sigma_px = rms / std::sqrt(sum_aa);
+  out.valid = out.crossings >= params_.min_crossings &&
+              std::abs(bias) <= params_.max_bias_cells * cell_px && std::isfinite(bias);
+  return out;
+}
+
+void EdgeBiasCorrector::begin_frame() { measured_.clear(); }
+
+void EdgeBiasCorrector::measure(const cv::Mat& gray, const MarkerObservation& m,
+                                const cv::Mat& linear_lut) {
+  if (!params_.enabled) return;
+  measured_.emplace_back(&m, measure_marker(gray, m.corners_px, m.id, linear_lut));
+}
+
+void EdgeBiasCorrector::apply(std::span<MarkerObservation> markers) {
+  if (!params_.enabled) return;
+  // The frame's estimate: the markers' own, weighted by their information.
+  double sum_w = 0, sum_wb = 0;
+  int crossings = 0;
+  for (const auto& [m, e] : measured_) {
+    if (!e.valid) continue;
+    const double w = 1.0 / (e.sigma_px * e.sigma_px + 1e-8);
+    sum_w += w;
+    sum_wb += w * e.bias_px;
+    crossings += e.crossings;
+  }
+  frame_ = {};
+  if (sum_w > 0) {
+    frame_.valid = true;
+    frame_.bias_px = sum_wb / sum_w;
+    frame_.sigma_px = 1.0 / std::sqrt(sum_w);
+    frame_.crossings = crossings;
+    if (running_.valid) {
+      const double w = params_.running_weight;
+      running_.bias_px += w * (frame_.bias_px - running_.bias_px);
+      running_.sigma_px = std::hypot((1 - w) * running_.sigma_px, w * frame_.sigma_px);
+      running_.crossings += crossings;
+    } else {
+      running_ = frame_;
+    }
+  }
+  for (MarkerObservation& m : markers) {
+    for (const auto& [measured, e] : measured_) {
+      if (measured != &m) continue;
+      const EdgeBiasEstimate& used = e.valid ? e : frame_.valid ? frame_ : running_;
+      if (used.valid) {
+        shift_outer_edges(m.corners_px, used.bias_px, intrinsics_, distorted_, undistorted_);
+      }
+      break;
+    }
+  }
+}
+
+}  // namespace cubexr::vision
