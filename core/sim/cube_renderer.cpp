@@ -7,7 +7,8 @@
 // distortion is smooth enough that this is exact to ~1e-3 px), intersected with the cube's front
 // faces, and shaded with the face texture (bilinear, 48 texels per marker cell, so the 50 % level
 // of a printed edge lies exactly on the edge). Only the cube's projected bounding box is traced:
-// the other pixels see only the background. Then occluders, blur, noise, tone curve.
+// the other pixels see only the background. Then occluders, optical blur, and the camera's
+// pipeline (camera_pipeline.hpp).
 #include "core/sim/cube_renderer.hpp"
 
 #include <algorithm>
@@ -58,7 +59,7 @@ void check_params(const RenderParams& p) {
     throw std::invalid_argument("render: supersample " + std::to_string(p.supersample) +
                                 ": expected >= 1");
   }
-  if (!(p.gamma > 0)) throw std::invalid_argument("render: gamma must be > 0");
+  if (!p.camera && !(p.gamma > 0)) throw std::invalid_argument("render: gamma must be > 0");
   if (p.motion_samples < 1) throw std::invalid_argument("render: motion_samples must be >= 1");
   if (p.blur_px < 0 || p.read_noise < 0 || p.shot_noise < 0 || p.exposure_s < 0) {
     throw std::invalid_argument("render: blur_px, read_noise, shot_noise and exposure_s must be >= 0");
@@ -67,13 +68,14 @@ void check_params(const RenderParams& p) {
 
 // The sub-poses of the exposure (one without motion): T_C_B at mid-exposure, the cube turning
 // about its own centre at w_C and moving at v_C.
-std::vector<Eigen::Isometry3d> sub_poses(const Eigen::Isometry3d& T_C_B, const RenderParams& p) {
-  const bool moving = p.exposure_s > 0 && (p.w_C_rad_s.norm() > 0 || p.v_C_m_s.norm() > 0);
+std::vector<Eigen::Isometry3d> sub_poses(const Eigen::Isometry3d& T_C_B, const RenderParams& p,
+                                         double exposure_s) {
+  const bool moving = exposure_s > 0 && (p.w_C_rad_s.norm() > 0 || p.v_C_m_s.norm() > 0);
   const int count = moving ? p.motion_samples : 1;
   std::vector<Eigen::Isometry3d> poses;
   poses.reserve(static_cast<size_t>(count));
   for (int k = 0; k < count; ++k) {
-    const double t = moving ? p.exposure_s * ((k + 0.5) / count - 0.5) : 0.0;
+    const double t = moving ? exposure_s * ((k + 0.5) / count - 0.5) : 0.0;
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     const double angle = p.w_C_rad_s.norm() * t;
     const Eigen::Matrix3d dR =
@@ -242,63 +244,6 @@ void draw_occluders(cv::Mat& linear, const RenderParams& p) {
   }
 }
 
-// Read noise plus shot noise, in linear light. OpenCV's RNG (a fixed multiply-with-carry
-// generator and its own normal sampler) is seeded explicitly, so the noise is deterministic.
-void add_noise(cv::Mat& linear, const RenderParams& p) {
-  if (p.read_noise <= 0 && p.shot_noise <= 0) return;
-  cv::Mat unit_normal(linear.size(), CV_32F);
-  cv::RNG rng(mix_seed(p.seed, 0x5e1u) | 1u);  // cv::RNG replaces a zero state
-  rng.fill(unit_normal, cv::RNG::NORMAL, 0.0, 1.0);
-  if (p.shot_noise <= 0) {
-    cv::scaleAdd(unit_normal, p.read_noise, linear, linear);
-    return;
-  }
-  const double read2 = p.read_noise * p.read_noise, shot2 = p.shot_noise * p.shot_noise;
-  for (int y = 0; y < linear.rows; ++y) {
-    float* row = linear.ptr<float>(y);
-    const float* n = unit_normal.ptr<float>(y);
-    for (int x = 0; x < linear.cols; ++x) {
-      const double sigma = std::sqrt(read2 + shot2 * std::max(0.0f, row[x]));
-      row[x] = static_cast<float>(row[x] + sigma * n[x]);
-    }
-  }
-}
-
-// 8-bit output = round(255 * linear^(1/gamma)), exactly, without a pow per pixel: output k
-// starts at the linear threshold ((k - 0.5) / 255)^gamma. A table over 2^16 buckets of the
-// linear range gives the output at each bucket's start; the few thresholds inside a bucket are
-// stepped over.
-cv::Mat tone_map(const cv::Mat& linear, double gamma) {
-  constexpr int kBuckets = 1 << 16;
-  std::array<float, 256> thresholds{};  // thresholds[k]: lowest linear value giving k + 1
-  for (size_t k = 0; k < 255; ++k) {
-    thresholds[k] = static_cast<float>(std::pow((static_cast<double>(k) + 0.5) / 255.0, gamma));
-  }
-  thresholds[255] = std::numeric_limits<float>::infinity();  // sentinel
-  std::vector<uint8_t> bucket_start(kBuckets);
-  int k = 0;
-  for (int b = 0; b < kBuckets; ++b) {
-    const float start = static_cast<float>(b) / kBuckets;
-    while (thresholds[static_cast<size_t>(k)] <= start) ++k;
-    bucket_start[static_cast<size_t>(b)] = static_cast<uint8_t>(k);
-  }
-  cv::Mat out(linear.size(), CV_8UC1);
-  cv::parallel_for_(cv::Range(0, linear.rows), [&](const cv::Range& rows) {
-    for (int y = rows.start; y < rows.end; ++y) {
-      const float* in = linear.ptr<float>(y);
-      uint8_t* o = out.ptr<uint8_t>(y);
-      for (int x = 0; x < linear.cols; ++x) {
-        const float v = std::clamp(in[x], 0.0f, 1.0f);
-        const int b = std::min(static_cast<int>(v * kBuckets), kBuckets - 1);
-        size_t level = bucket_start[static_cast<size_t>(b)];
-        while (thresholds[level] <= v) ++level;
-        o[x] = static_cast<uint8_t>(level);
-      }
-    }
-  });
-  return out;
-}
-
 // Distance from a point to a convex quadrilateral (0 inside).
 double distance_to_quad(const std::array<cv::Point2d, 4>& quad, cv::Point2d q) {
   bool inside = true;
@@ -363,10 +308,43 @@ CubeRenderer::CubeRenderer(vision::CubeModel model, vision::CameraIntrinsics int
   }
 }
 
+CameraPipelineParams CubeRenderer::pipeline_params(const RenderParams& params) {
+  CameraPipelineParams camera;
+  if (params.camera) {
+    camera = *params.camera;
+  } else {
+    camera.tone = ToneCurve::power(params.gamma);
+    camera.read_noise = params.read_noise;
+    camera.shot_noise = params.shot_noise;
+  }
+  camera.exposure_s = params.exposure_s;
+  if (!params.camera) camera.exposure_s = 0.0;  // the plain camera's brightness is exposure's
+  return camera;
+}
+
 cv::Mat CubeRenderer::render(const Eigen::Isometry3d& T_C_B, const RenderParams& params) const {
   check_params(params);
+  const CameraPipeline pipeline(pipeline_params(params));
+  cv::Mat radiance = render_radiance(T_C_B, params, params.exposure_s);
+  if (!pipeline.params().auto_exposure) {
+    return pipeline.process(radiance, pipeline.exposure_for(0.0), params.seed);
+  }
+  // A converged auto exposure meters this frame (after lens shading: CameraPipeline::process);
+  // a scene too bright at the exposure limit is rendered again at the shorter exposure, so its
+  // motion blur is that exposure's.
+  const ExposureSetting chosen = pipeline.meter(radiance);
+  if (chosen.exposure_s < params.exposure_s) {
+    radiance = render_radiance(T_C_B, params, chosen.exposure_s);
+  }
+  return pipeline.process(radiance, chosen, params.seed);
+}
+
+cv::Mat CubeRenderer::render_radiance(const Eigen::Isometry3d& T_C_B, const RenderParams& params,
+                                      double exposure_s) const {
+  check_params(params);
+  if (!(exposure_s >= 0)) throw std::invalid_argument("render: exposure_s must be >= 0");
   if (!T_C_B.matrix().allFinite()) throw std::invalid_argument("render: T_C_B is not finite");
-  const std::vector<Eigen::Isometry3d> poses = sub_poses(T_C_B, params);
+  const std::vector<Eigen::Isometry3d> poses = sub_poses(T_C_B, params, exposure_s);
   std::vector<PoseSetup> setups;
   for (const Eigen::Isometry3d& T : poses) {
     setups.push_back(setup_pose(model_, face_textures_, T, params));
@@ -433,8 +411,7 @@ cv::Mat CubeRenderer::render(const Eigen::Isometry3d& T_C_B, const RenderParams&
     cv::GaussianBlur(linear, linear, cv::Size(0, 0), params.blur_px, params.blur_px,
                      cv::BORDER_REPLICATE);
   }
-  add_noise(linear, params);
-  return tone_map(linear, params.gamma);
+  return linear;
 }
 
 std::vector<CubeRenderer::VisibleMarker> CubeRenderer::visible_markers(

@@ -5,9 +5,10 @@
 // Physically ordered: radiance in linear light (face albedo × lighting, background, occluders),
 // each pixel area-integrated by supersampling (exact edges, no aliasing), the lens (distortion
 // applied by inverse mapping: each output pixel's undistorted ray is traced), motion blur as the
-// mean of sub-frame renders over the exposure, sensor noise (Gaussian read noise + shot noise)
-// in linear light, then the camera's tone curve (gamma) and 8-bit quantisation. Faces facing
-// away are culled; faces are drawn far to near.
+// mean of sub-frame renders over the exposure (render_radiance), then the camera's image pipeline
+// (camera_pipeline.hpp: exposure and gain, sensor noise in linear light, vignetting, the tone
+// curve, sharpening, 8-bit quantisation, JPEG). Faces facing away are culled; the nearest face
+// along each ray is drawn.
 #pragma once
 
 #include <Eigen/Core>
@@ -16,6 +17,9 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include <optional>
+
+#include "core/sim/camera_pipeline.hpp"
 #include "core/vision/camera_model.hpp"
 #include "core/vision/cube_model.hpp"
 
@@ -23,6 +27,11 @@ namespace cubexr::sim {
 
 struct RenderParams {
   int supersample = 4;             // samples per pixel per axis
+  // The camera's image pipeline. Unset: a plain camera of the three fields below (a manual,
+  // unity-gain exposure whose brightness does not depend on exposure_s; no vignetting,
+  // sharpening or JPEG). Set: that pipeline, and the three fields below are ignored; its
+  // exposure_s is replaced by this struct's exposure_s (manual: the exposure; auto: its limit).
+  std::optional<CameraPipelineParams> camera;
   double gamma = 2.2;              // output = 255 * linear^(1/gamma); 1: linear camera
   double background_linear = 0.2;  // uniform background radiance (0..1), unless clutter
   bool background_clutter = false; // seeded random rectangles and ellipses behind the cube
@@ -34,6 +43,7 @@ struct RenderParams {
   double shot_noise = 0.0;          // std = shot_noise * sqrt(linear)
   double blur_px = 0.0;             // extra Gaussian optical blur (sigma, pixels)
   // Motion blur: the pose moves by (w_C, v_C) over the exposure; `motion_samples` sub-frames.
+  // With an auto-exposure camera: the exposure's upper limit (a bright scene gets less).
   double exposure_s = 0.0;
   Eigen::Vector3d w_C_rad_s = Eigen::Vector3d::Zero();  // angular velocity, camera frame
   Eigen::Vector3d v_C_m_s = Eigen::Vector3d::Zero();    // linear velocity, camera frame
@@ -53,8 +63,15 @@ class CubeRenderer {
   // Marker textures are built once per face (marker_image + the white face around it).
   CubeRenderer(vision::CubeModel model, vision::CameraIntrinsics intrinsics);
 
-  // An 8-bit grey image (CV_8UC1) of intrinsics.width x height.
+  // An 8-bit grey image (CV_8UC1) of intrinsics.width x height: render_radiance through the
+  // camera's pipeline (RenderParams::camera, or the plain camera of gamma and noise).
   cv::Mat render(const Eigen::Isometry3d& T_C_B, const RenderParams& params = {}) const;
+  // The scene's linear radiance (CV_32FC1) over an exposure of `exposure_s` (motion blur), with
+  // the optical blur: what reaches the sensor, before its pipeline.
+  cv::Mat render_radiance(const Eigen::Isometry3d& T_C_B, const RenderParams& params,
+                          double exposure_s) const;
+  // The pipeline render() applies for `params`.
+  static CameraPipelineParams pipeline_params(const RenderParams& params);
 
   // Ground-truth corners of every marker visible at T_C_B (facing the camera, all four corners in
   // front of it and inside the image, not behind an occluder): id and distorted pixels in
