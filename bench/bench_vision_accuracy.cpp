@@ -11,6 +11,7 @@
 // Per-marker errors are those of the marker's own pose T_C_M; the cube's of T_C_B.
 //
 //   bench_vision_accuracy [--poses N] [--seed S] [--blur PX] [--noise GREY] [--gamma G]
+//                         [--no-edge-bias]   (the joint pose without issue 14's correction)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "core/sim/camera_pipeline.hpp"
 #include "core/sim/cube_renderer.hpp"
 #include "core/vision/cube_detector.hpp"
 #include "core/vision/marker_detector.hpp"
@@ -99,6 +101,7 @@ struct Options {
   double blur_px = 0.6;
   double noise_grey = 2.0;
   double gamma = 2.2;
+  bool edge_bias = true;  // --no-edge-bias: the fixed-gamma refinement (before issue 14)
 };
 
 struct Bin {
@@ -122,6 +125,7 @@ void evaluate(const Options& o, const std::vector<Eigen::Isometry3d>& poses, Met
   const cubexr::sim::CubeRenderer seed_renderer(seed_cube, cam);
   cubexr::vision::CubeDetectorParams params;
   params.markers.gamma = o.gamma;
+  params.edge_bias.enabled = o.edge_bias;
   cubexr::vision::CubeDetector detector(cube, cam, params);
   auto aruco = cubexr::vision::make_marker_detector(cube.family, params.markers, &cam);
   auto seed = cubexr::vision::make_marker_detector(seed_cube.family, params.markers, &cam);
@@ -227,6 +231,110 @@ void print_header(const char* title) {
   std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
 }
 
+
+// Issue 14: any tone curve. The same random poses at 0.5 m through cameras whose tone curve is
+// linear, gamma 2.2 or sRGB, each without and with a webcam's sharpening (unsharp mask 0.8,
+// radius 1.5 px, on the encoded image), detected with default settings (the linearisation
+// assumes gamma 2.2): the project's detector (edge bias measured on each marker's pattern and
+// removed), today's (the same without the edge-bias correction: the fixed-gamma refinement) and
+// stock OpenCV (detectMarkers + CORNER_REFINE_SUBPIX, per-marker IPPE and the joint cube pose
+// from its corners).
+void tone_curve_section(const Options& o, const CameraIntrinsics& cam) {
+  const CubeModel cube = CubeModel::default_model();
+  const cubexr::sim::CubeRenderer renderer(cube, cam);
+  std::mt19937_64 rng(o.seed * 7 + 14);
+  const int n_poses = std::max(1, o.poses / 2);
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < n_poses; ++i) poses.push_back(random_pose(rng, 0.5, cam));
+
+  const auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
+  const auto stock_params = cv::aruco::DetectorParameters::create();
+  stock_params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+
+  std::printf("\n### Any tone curve (issue 14): %d random poses at 0.5 m, default settings "
+              "(linearisation gamma 2.2), blur %.1f px, noise %.1f grey levels\n\n",
+              n_poses, o.blur_px, o.noise_grey);
+  std::printf("| tone curve | sharpening | method | detected (frames) | pos. median (mm) | pos. p95 (mm) "
+              "| orient. median (°) | orient. p95 (°) | edge bias (px, median of frames) |\n");
+  std::printf("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+  const cubexr::sim::ToneCurve curves[] = {cubexr::sim::ToneCurve::linear(),
+                                          cubexr::sim::ToneCurve::power(2.2),
+                                          cubexr::sim::ToneCurve::srgb()};
+  for (const auto& curve : curves) {
+    for (const double sharpen : {0.0, 0.8}) {
+      cubexr::sim::RenderParams rp;
+      rp.blur_px = o.blur_px;
+      cubexr::sim::CameraPipelineParams camera;
+      camera.tone = curve;
+      camera.read_noise = o.noise_grey / 255.0;
+      camera.sharpen_amount = sharpen;
+      camera.sharpen_radius_px = 1.5;
+      rp.camera = camera;
+
+      cubexr::vision::CubeDetector project(cube, cam);
+      cubexr::vision::CubeDetectorParams today_params;
+      today_params.edge_bias.enabled = false;
+      cubexr::vision::CubeDetector today(cube, cam, today_params);
+      Errors e_project, e_today, e_stock_joint, e_stock_ippe;
+      std::vector<double> bias_px;
+      for (size_t k = 0; k < poses.size(); ++k) {
+        const Eigen::Isometry3d& T_C_B = poses[k];
+        rp.seed = o.seed * 1000003 + 900000 + k;
+        const cv::Mat image = renderer.render(T_C_B, rp);
+        const auto score = [&](const PoseEstimate& pose, Errors& e) {
+          ++e.expected;
+          if (!pose.ok) return;
+          ++e.found;
+          e.add(T_C_B, pose.q_C_B, pose.p_C_B);
+        };
+        score(project.detect(image).pose, e_project);
+        if (project.edge_bias().frame_estimate().valid) {
+          bias_px.push_back(project.edge_bias().frame_estimate().bias_px);
+        }
+        score(today.detect(image).pose, e_today);
+
+        std::vector<int> ids;
+        std::vector<std::vector<cv::Point2f>> corners;
+        cv::aruco::detectMarkers(image, dict, corners, ids, stock_params);
+        std::vector<MarkerObservation> stock;
+        for (size_t i = 0; i < ids.size(); ++i) {
+          MarkerObservation m;
+          m.id = ids[i];
+          for (size_t c = 0; c < 4; ++c) m.corners_px[c] = cv::Point2d(corners[i][c]);
+          stock.push_back(m);
+        }
+        score(project.estimator().estimate(stock), e_stock_joint);
+        for (const auto& m : stock) {
+          const auto* face = cube.face_for_marker(m.id);
+          if (face == nullptr) continue;
+          const auto sols = cubexr::vision::marker_pose_ippe(m, cube.marker_size_m, cam);
+          ++e_stock_ippe.expected;
+          if (sols.empty()) continue;
+          ++e_stock_ippe.found;
+          e_stock_ippe.add(T_C_B * cube.T_B_M(*face), sols.front().q_C_B, sols.front().p_C_B);
+        }
+      }
+      const std::string curve_name = curve.name();
+      const char* sharp = sharpen > 0 ? "0.8, 1.5 px" : "none";
+      const auto row = [&](const char* method, const Errors& e, double bias) {
+        std::printf("| %s | %s | %s | %.1f %% | %.3f | %.3f | %.3f | %.3f | ", curve_name.c_str(),
+                    sharp, method, e.expected > 0 ? 100.0 * e.found / e.expected : 0.0,
+                    percentile(e.position_mm, 0.5), percentile(e.position_mm, 0.95),
+                    percentile(e.orientation_deg, 0.5), percentile(e.orientation_deg, 0.95));
+        if (std::isnan(bias)) {
+          std::printf("|\n");
+        } else {
+          std::printf("%+.3f |\n", bias);
+        }
+      };
+      row("**project** (edge bias removed)", e_project, percentile(bias_px, 0.5));
+      row("today (fixed gamma 2.2)", e_today, NAN);
+      row("stock OpenCV SUBPIX, joint cube pose", e_stock_joint, NAN);
+      row("stock OpenCV SUBPIX + IPPE, per marker (markers found)", e_stock_ippe, NAN);
+      std::fflush(stdout);
+    }
+  }
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -239,8 +347,10 @@ int main(int argc, char** argv) {
     else if (a == "--blur") o.blur_px = next();
     else if (a == "--noise") o.noise_grey = next();
     else if (a == "--gamma") o.gamma = next();
+    else if (a == "--no-edge-bias") o.edge_bias = false;
     else {
-      std::printf("usage: %s [--poses N] [--seed S] [--blur PX] [--noise GREY] [--gamma G]\n",
+      std::printf("usage: %s [--poses N] [--seed S] [--blur PX] [--noise GREY] [--gamma G] "
+                  "[--no-edge-bias]\n",
                   argv[0]);
       return a == "--help" ? 0 : 2;
     }
@@ -263,6 +373,8 @@ int main(int argc, char** argv) {
   print_row("ArUco + IPPE, per marker (project detector)", half.aruco_ippe);
   print_row("stock OpenCV aruco SUBPIX + IPPE, per marker", half.stock);
   print_row("seed marker + homography (eq. 2.6-2.7), per marker", half.seed_homography);
+
+  tone_curve_section(o, cam);
 
   // Marker-free images: background clutter only (the cube is out of view).
   {

@@ -19,6 +19,9 @@ constexpr double kMaxResidualCells = 0.3;
 // perpendicular edges of the neighbouring cells), else one in the middle.
 constexpr double kTwoSamplesMinCellPx = 12.0;
 constexpr int kIterations = 3;
+constexpr int kCentringPasses = 3;
+// Cells narrower than this across an edge (pixels) leave no room for a profile's levels.
+constexpr double kMinCellWidthPx = 3.5;
 
 bool is_grid_family(const MarkerFamily& family) { return family.kind != MarkerKind::kSeed; }
 
@@ -189,28 +192,38 @@ EdgeBiasEstimate EdgeBiasCorrector::measure_marker(const cv::Mat& gray,
   const double n = cells_;
   const double cell_px = side / n;
   if (!(cell_px > 1.0)) return out;
-  const double half_px = marker_profile_half_px(cell_px);
 
-  // Profile positions on the edges the quad predicts, and the direction across each (+x or +y
-  // of the marker, perpendicular to the edge's image), in the undistorted image.
+  const double outer_half_px = marker_profile_half_px(cell_px);
+  // Profile positions on the edges the quad predicts and the direction across each (+x or +y of
+  // the marker), in the undistorted image.
   const Eigen::Matrix3d H0 = square_to_quad(n, quad);
   const bool two = cell_px >= kTwoSamplesMinCellPx;
   const double fractions[2] = {two ? 0.3 : 0.5, 0.7};
   samples_.clear();
   sample_edges_.clear();
+  sample_half_px_.clear();
   for (const PatternEdge& e : edges_by_id_[static_cast<size_t>(id)]) {
     for (double unit = e.from; unit + 0.5 < e.to + 1e-9; unit += 1.0) {
       for (int f = 0; f < (two ? 2 : 1); ++f) {
         const double along = unit + fractions[f];
         const double X = e.constant_x ? e.c : along, Y = e.constant_x ? along : e.c;
         const cv::Point2d p = map_point(H0, X, Y);
-        const cv::Point2d tangent = e.constant_x ? map_point(H0, X, Y + 0.1) - p
-                                                 : map_point(H0, X + 0.1, Y) - p;
-        const cv::Point2d across = e.constant_x ? map_point(H0, X + 0.1, Y) - p
-                                                : map_point(H0, X, Y + 0.1) - p;
-        cv::Point2d normal(-tangent.y, tangent.x);
-        normal /= std::hypot(normal.x, normal.y);
-        if (normal.dot(across) < 0) normal = -normal;
+        // Along the marker's axis across the edge (the image of +x for an edge x = c): the
+        // profile then stays in its row or column of cells however sheared the grid looks (one
+        // perpendicular to the edge would cut into the neighbouring cells). Where it crosses the
+        // edge is all that counts; its distance to the predicted edge is taken perpendicularly.
+        const cv::Point2d next = e.constant_x ? map_point(H0, X + 1, Y) : map_point(H0, X, Y + 1);
+        const cv::Point2d prev = e.constant_x ? map_point(H0, X - 1, Y) : map_point(H0, X, Y - 1);
+        const cv::Point2d across = next - p;
+        const double across_px = std::hypot(across.x, across.y);
+        const cv::Point2d normal = across / across_px;
+        // The profile stays within the two cells: a level read in the next cell pulls the step
+        // towards black.
+        const double width_px = std::min(across_px, std::hypot(prev.x - p.x, prev.y - p.y));
+        if (width_px < kMinCellWidthPx) continue;
+        // As long as the outer edges' profiles (with sharpening the step found depends a little
+        // on where the profile's ends fall in the overshoot), shorter where the cells are.
+        sample_half_px_.push_back(std::min(outer_half_px, marker_profile_half_px(width_px)));
         samples_.push_back(p);
         samples_.push_back(p + normal);
         sample_edges_.push_back(&e);
@@ -229,9 +242,17 @@ EdgeBiasEstimate EdgeBiasCorrector::measure_marker(const cv::Mat& gray,
     const cv::Point2d p = distorted_[2 * i];
     cv::Point2d dir = distorted_[2 * i + 1] - p;
     dir *= sample_edges_[i]->white_side / std::hypot(dir.x, dir.y);
-    cv::Point2d crossing;
-    if (locate_edge_crossing(gray, linear_lut.ptr<float>(), p, dir, half_px, profile_,
-                             crossing)) {
+    // Centred on the step found, as the outer edges' second refinement pass is: with
+    // sharpening the located step depends a little on where the profile's ends (its levels)
+    // fall in the overshoot, so both polarities are measured the same way.
+    cv::Point2d centre = p, crossing;
+    bool found = true;
+    for (int pass = 0; pass < kCentringPasses && found; ++pass) {
+      found = locate_edge_crossing(gray, linear_lut.ptr<float>(), centre, dir,
+                                   sample_half_px_[i], profile_, crossing);
+      centre = crossing;
+    }
+    if (found) {
       sample_steps_.push_back(crossing);
       crossings_.push_back({crossing, sample_edges_[i]});
     }

@@ -117,6 +117,7 @@ class EdgeBiasCorrector {
   // Scratch.
   std::vector<cv::Point2d> distorted_, undistorted_, samples_, sample_steps_;
   std::vector<const PatternEdge*> sample_edges_;
+  std::vector<double> sample_half_px_;
   std::vector<Crossing> crossings_;
   std::vector<double> residuals_;
   std::vector<float> profile_;

@@ -85,3 +85,9 @@ cubexr_add_test(cubexr_detect_cli_test
   LABELS unit)
 target_compile_definitions(cubexr_detect_cli_test PRIVATE
   CUBEXR_MANIFEST_DIR="${CUBEXR_ROOT}/manifest")
+
+# the edge bias of issue 14 (any tone curve, sharpening) on the camera pipeline's renders.
+cubexr_add_test(cubexr_edge_bias_test
+  SOURCES edge_bias_test.cpp
+  LIBS cubexr_sim_camera cubexr_vision
+  LABELS unit)
