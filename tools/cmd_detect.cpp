@@ -39,6 +39,7 @@ struct DetectOptions {
   std::vector<std::string> images;
   double gamma = 2.2;
   bool no_refine = false;
+  bool no_edge_bias = false;
 };
 
 [[noreturn]] void fail(int code, const std::string& message) {
@@ -122,6 +123,7 @@ void run_detect(const DetectOptions& o) {
   vision::CubeDetectorParams params;
   params.markers.gamma = o.gamma;
   params.markers.refine_edges = !o.no_refine;
+  params.edge_bias.enabled = !o.no_edge_bias;
   const std::unique_ptr<vision::CubeDetector> detector =
       make_cube_detector("detect", inputs, o.cube_path, params, kExitBadInput);
   const std::vector<std::string> images = expand_image_arguments(o.images);
@@ -147,6 +149,15 @@ void run_detect(const DetectOptions& o) {
     out << path << ",0,0,,,,,,,,,\n";
   }
   close_output(out, o.output);
+  // The camera's edge bias over the images (what --gamma and its sharpening did to the edges).
+  const vision::EdgeBiasEstimate& bias = detector->edge_bias().running_estimate();
+  if (bias.valid) {
+    std::cout << "cubexr detect: edge bias " << std::showpos << std::fixed << std::setprecision(3)
+              << bias.bias_px << std::noshowpos
+              << " px towards white (removed; running estimate over the images, linearisation "
+                 "gamma "
+              << std::setprecision(2) << o.gamma << ")\n";
+  }
   if (failed > 0) {
     std::cerr << "cubexr detect: " << failed << " of " << images.size()
               << " images not used (their rows say ok 0)\n";
@@ -168,10 +179,14 @@ void register_detect(CLI::App& app) {
                   "CSV: image,ok,n_markers,ids,px,py,pz,qw,qx,qy,qz,reproj_px")
       ->required();
   cmd->add_option("--gamma", o->gamma,
-                  "The camera's display gamma, linearised before edge fitting (1: linear)")
+                  "The camera's display gamma, linearised before edge fitting (1: linear); a wrong "
+                  "one is corrected by the measured edge bias unless --no-edge-bias")
       ->check(CLI::Range(0.2, 5.0))
       ->capture_default_str();
   cmd->add_flag("--no-refine", o->no_refine, "Skip the edge-line corner refinement");
+  cmd->add_flag("--no-edge-bias", o->no_edge_bias,
+                "Keep the edges where the --gamma linearisation puts them (no correction of the "
+                "tone curve's and sharpening's edge bias measured on each marker)");
   cmd->add_option("images", o->images,
                   "Images (any format OpenCV reads) or folders of images (*.png, *.jpg, *.jpeg, "
                   "*.bmp, in name order)")

@@ -98,6 +98,45 @@ TEST_F(DetectCliTest, WritesOneRowPerImageWithThePose) {
   for (size_t i = 4; i < 12; ++i) EXPECT_TRUE(rows[2][i].empty()) << i;
 }
 
+// A linear camera (issue 14): the default settings (linearisation gamma 2.2) give the pose
+// because the edge bias is measured and removed; --gamma 1 as an override gives it too, with or
+// without the correction; without the correction the wrong curve is millimetres off in depth.
+TEST_F(DetectCliTest, AnyToneCurveWithDefaultsAndGammaAsAnOverride) {
+  const CameraIntrinsics cam = cubexr::vision::load_intrinsics(manifest_ + "/camera-default.yaml");
+  const cubexr::sim::CubeRenderer renderer(CubeModel::default_model(), cam);
+  Eigen::Isometry3d T_C_B = Eigen::Isometry3d::Identity();
+  T_C_B.linear() = (Eigen::AngleAxisd(1.3, Eigen::Vector3d::UnitZ()) *
+                    Eigen::AngleAxisd(2.4, Eigen::Vector3d(1, -1, 0).normalized()))
+                       .toRotationMatrix();
+  T_C_B.translation() = Eigen::Vector3d(-0.01, 0.02, 0.5);
+  cubexr::sim::RenderParams rp;
+  rp.blur_px = 0.6;
+  cubexr::sim::CameraPipelineParams linear_camera;
+  linear_camera.tone = cubexr::sim::ToneCurve::linear();
+  linear_camera.read_noise = 2.0 / 255.0;
+  rp.camera = linear_camera;
+  const std::string image = (dir_ / "linear.png").string();
+  ASSERT_TRUE(cv::imwrite(image, renderer.render(T_C_B, rp)));
+
+  const auto position_error_m = [&](const std::vector<std::string>& extra) {
+    const std::string out = (dir_ / "poses.csv").string();
+    std::vector<std::string> args = {"--intrinsics", manifest_ + "/camera-default.yaml",
+                                     "--cube", manifest_ + "/cube-default.json", "--output", out};
+    args.insert(args.end(), extra.begin(), extra.end());
+    args.push_back(image);
+    std::string err;
+    EXPECT_EQ(run(args, &err), 0) << err;
+    const auto rows = read_csv(out);
+    if (rows.size() != 2 || rows[1].size() != 12 || rows[1][1] != "1") return 1e9;
+    const Eigen::Vector3d p(std::stod(rows[1][4]), std::stod(rows[1][5]), std::stod(rows[1][6]));
+    return (p - T_C_B.translation()).norm();
+  };
+  EXPECT_LT(position_error_m({}), 0.5e-3);
+  EXPECT_LT(position_error_m({"--gamma", "1"}), 0.5e-3);
+  EXPECT_LT(position_error_m({"--gamma", "1", "--no-edge-bias"}), 0.5e-3);
+  EXPECT_GT(position_error_m({"--no-edge-bias"}), 2e-3);
+}
+
 TEST_F(DetectCliTest, BadInputsAreNamed) {
   const std::string out = (dir_ / "poses.csv").string();
   std::string err;
