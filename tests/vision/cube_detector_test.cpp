@@ -61,8 +61,9 @@ TEST_F(CubeDetectorTest, PoseAtHalfAMetreWithinAMillimetreAndAThirdOfADegree) {
   }
 }
 
-// The tone curve matters: the camera's gamma gives sub-millimetre poses for linear and
-// gamma-encoded cameras alike; assuming 2.2 on a linear camera biases the depth.
+// The tone curve matters to the refinement: the camera's gamma gives sub-millimetre poses for
+// linear and gamma-encoded cameras alike; assuming 2.2 on a linear camera, without the edge-bias
+// correction, biases the depth.
 TEST_F(CubeDetectorTest, TheCamerasGammaMattersForDepth) {
   const Eigen::Isometry3d truth = pose(0.5, three_faces(1.0));
   for (const double gamma : {1.0, 2.2}) {
@@ -77,6 +78,7 @@ TEST_F(CubeDetectorTest, TheCamerasGammaMattersForDepth) {
   const cv::Mat linear_image = renderer_.render(truth, render_params(1.0, 9));
   CubeDetectorParams wrong_params;
   wrong_params.markers.gamma = 2.2;
+  wrong_params.edge_bias.enabled = false;  // the fixed curve alone (edge_bias_test: corrected)
   CubeDetector wrong(cube_, cam_, wrong_params);
   CubeDetectorParams right_params;
   right_params.markers.gamma = 1.0;
