@@ -15,9 +15,9 @@ namespace {
 
 // A crossing farther than this fraction of a cell from its predicted edge caught something else.
 constexpr double kMaxResidualCells = 0.3;
-// Profiles per cell of an edge: two where the cell leaves room away from its ends (the
-// perpendicular edges of the neighbouring cells), else one in the middle.
-constexpr double kTwoSamplesMinCellPx = 12.0;
+// Profiles along an edge: in the middle of each cell, and where the cells leave room, also where
+// two cells of the same edge meet (clear of the perpendicular edges at the edge's ends).
+constexpr double kJunctionSamplesMinCellPx = 8.0;
 constexpr int kIterations = 3;
 constexpr int kCentringPasses = 3;
 // Cells narrower than this across an edge (pixels) leave no room for a profile's levels.
@@ -93,17 +93,26 @@ void shift_outer_edges(std::array<cv::Point2d, 4>& corners_px, double bias_px,
 
 std::vector<PatternEdge> grid_edges(const cv::Mat& cells_image) {
   const int n = cells_image.rows;
-  const auto white = [&](int row, int col) { return cells_image.at<uchar>(row, col) > 127; };
+  const auto white = [&](int x, int y) { return cells_image.at<uchar>(y, x) > 127; };
   std::vector<PatternEdge> edges;
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j + 1 < n; ++j) {
-      // Between the cells at (x, y) = (j, i) and (j + 1, i): the edge x = j + 1, y in [i, i + 1].
-      if (white(i, j) != white(i, j + 1)) {
-        edges.push_back({true, j + 1.0, double(i), i + 1.0, white(i, j + 1) ? 1 : -1});
-      }
-      // Between the cells at (i, j) and (i, j + 1): the edge y = j + 1, x in [i, i + 1].
-      if (white(j, i) != white(j + 1, i)) {
-        edges.push_back({false, j + 1.0, double(i), i + 1.0, white(j + 1, i) ? 1 : -1});
+  for (const bool constant_x : {true, false}) {
+    for (int c = 1; c < n; ++c) {
+      // Along the line x = c (or y = c): cell by cell, runs of the same polarity as one edge.
+      size_t run = edges.size();  // the run being extended; edges.size(): none
+      for (int t = 0; t < n; ++t) {
+        const bool before = constant_x ? white(c - 1, t) : white(t, c - 1);
+        const bool after = constant_x ? white(c, t) : white(t, c);
+        if (before == after) {
+          run = edges.size();
+          continue;
+        }
+        const int side = after ? 1 : -1;
+        if (run < edges.size() && edges[run].white_side == side) {
+          edges[run].to = t + 1.0;
+          continue;
+        }
+        run = edges.size();
+        edges.push_back({constant_x, double(c), double(t), t + 1.0, side});
       }
     }
   }
@@ -197,15 +206,13 @@ EdgeBiasEstimate EdgeBiasCorrector::measure_marker(const cv::Mat& gray,
   // Profile positions on the edges the quad predicts and the direction across each (+x or +y of
   // the marker), in the undistorted image.
   const Eigen::Matrix3d H0 = square_to_quad(n, quad);
-  const bool two = cell_px >= kTwoSamplesMinCellPx;
-  const double fractions[2] = {two ? 0.3 : 0.5, 0.7};
+  const double sample_step = cell_px >= kJunctionSamplesMinCellPx ? 0.5 : 1.0;
   samples_.clear();
   sample_edges_.clear();
   sample_half_px_.clear();
   for (const PatternEdge& e : edges_by_id_[static_cast<size_t>(id)]) {
-    for (double unit = e.from; unit + 0.5 < e.to + 1e-9; unit += 1.0) {
-      for (int f = 0; f < (two ? 2 : 1); ++f) {
-        const double along = unit + fractions[f];
+    for (double along = e.from + 0.5; along < e.to - 0.25; along += sample_step) {
+      {
         const double X = e.constant_x ? e.c : along, Y = e.constant_x ? along : e.c;
         const cv::Point2d p = map_point(H0, X, Y);
         // Along the marker's axis across the edge (the image of +x for an edge x = c): the

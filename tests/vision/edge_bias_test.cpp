@@ -154,20 +154,24 @@ TEST(MarkerPatternEdges, EveryBlackWhiteCellPairOnceWithItsWhiteSide) {
     }
   }
   const std::vector<PatternEdge> edges = marker_pattern_edges(family, 7);
-  ASSERT_EQ(static_cast<int>(edges.size()), expected);
+  int covered = 0;  // cell pairs, as edges of the same polarity along a line are merged
   for (const PatternEdge& e : edges) {
-    // The cell on the white side, half a cell from the edge, is white; the other black.
-    const double mid = 0.5 * (e.from + e.to);
-    const double off = 0.5 * e.white_side;
-    const int wx = static_cast<int>(std::floor(e.constant_x ? e.c + off : mid));
-    const int wy = static_cast<int>(std::floor(e.constant_x ? mid : e.c + off));
-    const int bx = static_cast<int>(std::floor(e.constant_x ? e.c - off : mid));
-    const int by = static_cast<int>(std::floor(e.constant_x ? mid : e.c - off));
-    EXPECT_EQ(cells.at<uchar>(wy, wx), 255);
-    EXPECT_EQ(cells.at<uchar>(by, bx), 0);
     EXPECT_GT(e.c, 0);  // the outer square's own edges are not pattern edges
     EXPECT_LT(e.c, n);
+    for (double t = e.from + 0.5; t < e.to; t += 1.0) {
+      ++covered;
+      // The cell on the white side, half a cell from the edge, is white; the other black.
+      const double off = 0.5 * e.white_side;
+      const int wx = static_cast<int>(std::floor(e.constant_x ? e.c + off : t));
+      const int wy = static_cast<int>(std::floor(e.constant_x ? t : e.c + off));
+      const int bx = static_cast<int>(std::floor(e.constant_x ? e.c - off : t));
+      const int by = static_cast<int>(std::floor(e.constant_x ? t : e.c - off));
+      EXPECT_EQ(cells.at<uchar>(wy, wx), 255);
+      EXPECT_EQ(cells.at<uchar>(by, bx), 0);
+    }
   }
+  EXPECT_EQ(covered, expected);
+  EXPECT_LT(edges.size(), static_cast<size_t>(expected));  // some runs are merged
   EXPECT_EQ(marker_pattern_edges(parse_marker_family("seed:cubexr256"), 3).size(), 4u);
   EXPECT_FALSE(marker_pattern_edges(parse_marker_family("apriltag:36h11"), 0).empty());
   EXPECT_THROW(marker_pattern_edges(family, 50), std::invalid_argument);
