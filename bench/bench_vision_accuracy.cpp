@@ -114,6 +114,23 @@ struct Methods {
   Errors cube, aruco_ippe, stock, seed_homography;
 };
 
+// Stock OpenCV's markers: cv::aruco::detectMarkers with the given parameters, its corners as is.
+std::vector<MarkerObservation> stock_markers(const cv::Mat& image,
+                                             const cv::Ptr<cv::aruco::Dictionary>& dict,
+                                             const cv::Ptr<cv::aruco::DetectorParameters>& params) {
+  std::vector<int> ids;
+  std::vector<std::vector<cv::Point2f>> corners;
+  cv::aruco::detectMarkers(image, dict, corners, ids, params);
+  std::vector<MarkerObservation> stock;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    MarkerObservation m;
+    m.id = ids[i];
+    for (size_t c = 0; c < 4; ++c) m.corners_px[c] = cv::Point2d(corners[i][c]);
+    stock.push_back(m);
+  }
+  return stock;
+}
+
 void evaluate(const Options& o, const std::vector<Eigen::Isometry3d>& poses, Methods& out,
               uint64_t seed_offset) {
   const CameraIntrinsics cam = CameraIntrinsics::ideal(1280, 720, 900.0);
@@ -192,17 +209,7 @@ void evaluate(const Options& o, const std::vector<Eigen::Isometry3d>& poses, Met
     score_markers(found, out.aruco_ippe, cube, ippe);
 
     // Stock OpenCV.
-    std::vector<int> ids;
-    std::vector<std::vector<cv::Point2f>> corners;
-    cv::aruco::detectMarkers(image, dict, corners, ids, stock_params);
-    std::vector<MarkerObservation> stock;
-    for (size_t i = 0; i < ids.size(); ++i) {
-      MarkerObservation m;
-      m.id = ids[i];
-      for (size_t c = 0; c < 4; ++c) m.corners_px[c] = cv::Point2d(corners[i][c]);
-      stock.push_back(m);
-    }
-    score_markers(stock, out.stock, cube, ippe);
+    score_markers(stock_markers(image, dict, stock_params), out.stock, cube, ippe);
 
     // The seed's marker and method.
     const cv::Mat seed_image = seed_renderer.render(T_C_B, rp);
@@ -293,16 +300,7 @@ void tone_curve_section(const Options& o, const CameraIntrinsics& cam) {
         }
         score(today.detect(image).pose, e_today);
 
-        std::vector<int> ids;
-        std::vector<std::vector<cv::Point2f>> corners;
-        cv::aruco::detectMarkers(image, dict, corners, ids, stock_params);
-        std::vector<MarkerObservation> stock;
-        for (size_t i = 0; i < ids.size(); ++i) {
-          MarkerObservation m;
-          m.id = ids[i];
-          for (size_t c = 0; c < 4; ++c) m.corners_px[c] = cv::Point2d(corners[i][c]);
-          stock.push_back(m);
-        }
+        const std::vector<MarkerObservation> stock = stock_markers(image, dict, stock_params);
         score(project.estimator().estimate(stock), e_stock_joint);
         for (const auto& m : stock) {
           const auto* face = cube.face_for_marker(m.id);

@@ -71,24 +71,27 @@ std::array<cv::Point2d, 4> shrink_quad(const std::array<cv::Point2d, 4>& q, doub
   return out;
 }
 
+// A quad between the distorted and the undistorted image (in place; `in`, `out`: buffers).
+void convert_quad(std::array<cv::Point2d, 4>& quad, bool to_undistorted,
+                  const CameraIntrinsics& intrinsics, std::vector<cv::Point2d>& in,
+                  std::vector<cv::Point2d>& out) {
+  in.assign(quad.begin(), quad.end());
+  if (to_undistorted) {
+    undistort_pixels(intrinsics, in, out);
+  } else {
+    distort_pixels(intrinsics, in, out);
+  }
+  std::copy(out.begin(), out.end(), quad.begin());
+}
+
 // remove_edge_bias with the caller's buffers.
 void shift_outer_edges(std::array<cv::Point2d, 4>& corners_px, double bias_px,
                        const CameraIntrinsics* intrinsics, std::vector<cv::Point2d>& in,
                        std::vector<cv::Point2d>& out) {
   const bool distorted = intrinsics != nullptr && intrinsics->has_distortion();
-  std::array<cv::Point2d, 4> quad = corners_px;
-  if (distorted) {
-    in.assign(quad.begin(), quad.end());
-    undistort_pixels(*intrinsics, in, out);
-    std::copy(out.begin(), out.end(), quad.begin());
-  }
-  quad = shrink_quad(quad, bias_px);
-  if (distorted) {
-    in.assign(quad.begin(), quad.end());
-    distort_pixels(*intrinsics, in, out);
-    std::copy(out.begin(), out.end(), quad.begin());
-  }
-  corners_px = quad;
+  if (distorted) convert_quad(corners_px, true, *intrinsics, in, out);
+  corners_px = shrink_quad(corners_px, bias_px);
+  if (distorted) convert_quad(corners_px, false, *intrinsics, in, out);
 }
 
 std::vector<PatternEdge> grid_edges(const cv::Mat& cells_image) {
@@ -188,11 +191,7 @@ EdgeBiasEstimate EdgeBiasCorrector::measure_marker(const cv::Mat& gray,
   }
   const bool distorted = intrinsics_ != nullptr && intrinsics_->has_distortion();
   std::array<cv::Point2d, 4> quad = corners_px;
-  if (distorted) {
-    distorted_.assign(quad.begin(), quad.end());
-    undistort_pixels(*intrinsics_, distorted_, undistorted_);
-    std::copy(undistorted_.begin(), undistorted_.end(), quad.begin());
-  }
+  if (distorted) convert_quad(quad, true, *intrinsics_, distorted_, undistorted_);
   double side = 1e300;
   for (size_t i = 0; i < 4; ++i) {
     const cv::Point2d d = quad[(i + 1) % 4] - quad[i];
