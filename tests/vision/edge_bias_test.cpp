@@ -142,6 +142,31 @@ TEST_F(EdgeBiasTest, TheCamerasGammaAsAnOverrideStillWorks) {
   }
 }
 
+// Through a lens with distortion: the crossings are measured in the image as it is and fitted in
+// the undistorted one, the outer edges moved there and distorted back.
+TEST_F(EdgeBiasTest, WorksThroughLensDistortion) {
+  CameraIntrinsics lens = cam_;
+  lens.distortion = cv::Vec<double, 5>(-0.25, 0.08, 0.0005, -0.0005, 0.0);
+  const sim::CubeRenderer renderer(cube_, lens);
+  const Eigen::Isometry3d truth = three_faces_pose(0.7, 0.09, 0.05);  // off-centre: more bending
+  sim::RenderParams rp;
+  rp.blur_px = 0.6;
+  sim::CameraPipelineParams pipeline;
+  pipeline.tone = sim::ToneCurve::linear();
+  pipeline.read_noise = 2.0 / 255.0;
+  rp.camera = pipeline;
+  rp.seed = 21;
+  const cv::Mat image = renderer.render(truth, rp);
+  CubeDetector corrected(cube_, lens);
+  CubeDetectorParams fixed_params;
+  fixed_params.edge_bias.enabled = false;
+  CubeDetector fixed_gamma(cube_, lens, fixed_params);
+  const CubeDetection& d = corrected.detect(image);
+  ASSERT_TRUE(d.pose.ok);
+  EXPECT_LT(position_error_m(d, truth), 0.5e-3);
+  EXPECT_GT(position_error_m(fixed_gamma.detect(image), truth), 2e-3);
+}
+
 TEST(MarkerPatternEdges, EveryBlackWhiteCellPairOnceWithItsWhiteSide) {
   const MarkerFamily family = parse_marker_family("aruco:DICT_4X4_50");
   const int n = family.cells();
