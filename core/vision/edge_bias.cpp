@@ -20,6 +20,10 @@ constexpr double kMaxResidualCells = 0.3;
 constexpr double kJunctionSamplesMinCellPx = 8.0;
 constexpr int kIterations = 3;
 constexpr int kCentringPasses = 3;
+// An axis's own estimate needs at least this much information (sum of a^2: ~2 crossings).
+constexpr double kMinAxisInformation = 2.0;
+// Cells at least this wide (pixels) for one estimate per direction.
+constexpr double kPerAxisMinCellPx = 8.0;
 // Cells narrower than this across an edge (pixels) leave no room for a profile's levels.
 constexpr double kMinCellWidthPx = 3.5;
 
@@ -49,8 +53,10 @@ cv::Point2d map_point(const Eigen::Matrix3d& H, double X, double Y) {
   return {p.x() / p.z(), p.y() / p.z()};
 }
 
-// Each side of the (undistorted) quad moved inwards by `d` pixels.
-std::array<cv::Point2d, 4> shrink_quad(const std::array<cv::Point2d, 4>& q, double d) {
+// The (undistorted) quad with its sides x = 0 and x = n moved inwards by axis_d[0] pixels, y = 0
+// and y = n by axis_d[1] (side i runs from corner i to i + 1: y = 0, x = n, y = n, x = 0).
+std::array<cv::Point2d, 4> shrink_quad(const std::array<cv::Point2d, 4>& q,
+                                       const std::array<double, 2>& axis_d) {
   cv::Point2d centre(0, 0);
   for (const cv::Point2d& c : q) centre += 0.25 * c;
   std::array<Eigen::Vector3d, 4> lines;
@@ -59,6 +65,7 @@ std::array<cv::Point2d, 4> shrink_quad(const std::array<cv::Point2d, 4>& q, doub
     const cv::Point2d dir = (b - a) / std::hypot(b.x - a.x, b.y - a.y);
     cv::Point2d inward(-dir.y, dir.x);
     if ((centre - a).dot(inward) < 0) inward = -inward;
+    const double d = axis_d[i % 2 == 0 ? 1 : 0];
     const cv::Point2d a2 = a + d * inward, b2 = b + d * inward;
     lines[i] = Eigen::Vector3d(a2.x, a2.y, 1.0).cross(Eigen::Vector3d(b2.x, b2.y, 1.0));
   }
@@ -85,7 +92,7 @@ void convert_quad(std::array<cv::Point2d, 4>& quad, bool to_undistorted,
 }
 
 // remove_edge_bias with the caller's buffers.
-void shift_outer_edges(std::array<cv::Point2d, 4>& corners_px, double bias_px,
+void shift_outer_edges(std::array<cv::Point2d, 4>& corners_px, const std::array<double, 2>& bias_px,
                        const CameraIntrinsics* intrinsics, std::vector<cv::Point2d>& in,
                        std::vector<cv::Point2d>& out) {
   const bool distorted = intrinsics != nullptr && intrinsics->has_distortion();
@@ -150,7 +157,7 @@ std::vector<PatternEdge> marker_pattern_edges(const MarkerFamily& family, int id
 void remove_edge_bias(std::array<cv::Point2d, 4>& corners_px, double bias_px,
                       const CameraIntrinsics* intrinsics) {
   std::vector<cv::Point2d> in, out;
-  shift_outer_edges(corners_px, bias_px, intrinsics, in, out);
+  shift_outer_edges(corners_px, {bias_px, bias_px}, intrinsics, in, out);
 }
 
 EdgeBiasCorrector::EdgeBiasCorrector(const MarkerFamily& family,
@@ -273,61 +280,80 @@ EdgeBiasEstimate EdgeBiasCorrector::measure_marker(const cv::Mat& gray,
     return std::abs(residual_px(H0_inv, k)) > kMaxResidualCells * cell_px;
   });
 
-  // r - s δ_applied = a (δ - δ_applied), a = s + 1 - 2c/n, against the quad moved by δ_applied.
-  double bias = 0, sum_aa = 0, rms = 0;
+  // r - s δ_applied = a (δ - δ_applied), a = s + 1 - 2c/n, against the quad moved by δ_applied;
+  // one δ for the edges x = c (and the sides x = 0, n), one for y = c: how a step is blurred
+  // differs with its direction against the pixel grid, and so does its bias.
+  const auto coefficient = [n](const PatternEdge& e) { return e.white_side + 1.0 - 2.0 * e.c / n; };
+  // On small markers the difference between the directions drowns in the noise of halving the
+  // crossings (a 30 px marker's depth rests on a few hundredths of a pixel): one for both.
+  const bool per_axis = cell_px >= kPerAxisMinCellPx;
+  std::array<double, 2> bias = {0, 0}, sum_aa = {0, 0};
+  double rms = 0;
   for (int iter = 0; iter < kIterations; ++iter) {
     const Eigen::Matrix3d H_inv =
         iter == 0 ? H0_inv : square_to_quad(n, shrink_quad(quad, bias)).inverse();
     residuals_.resize(crossings_.size());
-    double sum_ay = 0;
-    sum_aa = 0;
-    for (size_t k = 0; k < crossings_.size(); ++k) {
-      const PatternEdge& e = *crossings_[k].edge;
-      const double a = e.white_side + 1.0 - 2.0 * e.c / n;
-      residuals_[k] = residual_px(H_inv, crossings_[k]) - e.white_side * bias;
-      sum_ay += a * residuals_[k];
-      sum_aa += a * a;
-    }
-    if (crossings_.size() < 2 || !(sum_aa > 0)) return out;
-    double step = sum_ay / sum_aa;
+    std::array<double, 2> step = {0, 0};
+    // Per axis, least squares; an axis with too little of its own takes both axes' together.
+    const auto solve = [&]() {
+      std::array<double, 2> sum_ay = {0, 0};
+      sum_aa = {0, 0};
+      for (size_t k = 0; k < crossings_.size(); ++k) {
+        const PatternEdge& e = *crossings_[k].edge;
+        const double a = coefficient(e);
+        sum_ay[e.constant_x ? 0 : 1] += a * residuals_[k];
+        sum_aa[e.constant_x ? 0 : 1] += a * a;
+      }
+      const double total_aa = sum_aa[0] + sum_aa[1];
+      if (crossings_.size() < 2 || !(total_aa > 0)) return false;
+      const double pooled = (sum_ay[0] + sum_ay[1]) / total_aa;
+      for (size_t i = 0; i < 2; ++i) {
+        step[i] = per_axis && sum_aa[i] >= kMinAxisInformation ? sum_ay[i] / sum_aa[i] : pooled;
+      }
+      return true;
+    };
     // The scatter about the model; on the first pass, crossings far off it are dropped.
-    const auto scatter = [&](double s) {
+    const auto scatter = [&]() {
       double ss = 0;
       for (size_t k = 0; k < crossings_.size(); ++k) {
         const PatternEdge& e = *crossings_[k].edge;
-        const double res = residuals_[k] - (e.white_side + 1.0 - 2.0 * e.c / n) * s;
+        const double res = residuals_[k] - coefficient(e) * step[e.constant_x ? 0 : 1];
         ss += res * res;
       }
       return std::sqrt(ss / static_cast<double>(crossings_.size()));
     };
-    rms = scatter(step);
+    for (size_t k = 0; k < crossings_.size(); ++k) {
+      const PatternEdge& e = *crossings_[k].edge;
+      residuals_[k] = residual_px(H_inv, crossings_[k]) - e.white_side * bias[e.constant_x ? 0 : 1];
+    }
+    if (!solve()) return out;
+    rms = scatter();
     if (iter == 0) {
       const double limit = std::max(params_.outlier_floor_px, params_.outlier_sigmas * rms);
       size_t kept = 0;
-      sum_ay = sum_aa = 0;
       for (size_t k = 0; k < crossings_.size(); ++k) {
         const PatternEdge& e = *crossings_[k].edge;
-        const double a = e.white_side + 1.0 - 2.0 * e.c / n;
-        if (std::abs(residuals_[k] - a * step) > limit) continue;
+        if (std::abs(residuals_[k] - coefficient(e) * step[e.constant_x ? 0 : 1]) > limit) continue;
         crossings_[kept] = crossings_[k];
         residuals_[kept] = residuals_[k];
         ++kept;
-        sum_ay += a * residuals_[k];
-        sum_aa += a * a;
       }
       crossings_.resize(kept);
       residuals_.resize(kept);
-      if (kept < 2 || !(sum_aa > 0)) return out;
-      step = sum_ay / sum_aa;
-      rms = scatter(step);
+      if (!solve()) return out;
+      rms = scatter();
     }
-    bias += step;
+    bias[0] += step[0];
+    bias[1] += step[1];
   }
-  out.bias_px = bias;
+  const double total_aa = sum_aa[0] + sum_aa[1];
+  out.axis_bias_px = bias;
+  out.bias_px = (sum_aa[0] * bias[0] + sum_aa[1] * bias[1]) / total_aa;
   out.crossings = static_cast<int>(crossings_.size());
-  out.sigma_px = rms / std::sqrt(sum_aa);
-  out.valid = out.crossings >= params_.min_crossings &&
-              std::abs(bias) <= params_.max_bias_cells * cell_px && std::isfinite(bias);
+  out.sigma_px = rms / std::sqrt(total_aa);
+  const double max_bias_px = params_.max_bias_cells * cell_px;
+  out.valid = out.crossings >= params_.min_crossings && std::abs(bias[0]) <= max_bias_px &&
+              std::abs(bias[1]) <= max_bias_px && std::isfinite(bias[0]) && std::isfinite(bias[1]);
   return out;
 }
 
@@ -369,9 +395,13 @@ void EdgeBiasCorrector::apply(std::span<MarkerObservation> markers) {
   for (MarkerObservation& m : markers) {
     for (const auto& [measured, e] : measured_) {
       if (measured != &m) continue;
-      const EdgeBiasEstimate& used = e.valid ? e : frame_.valid ? frame_ : running_;
-      if (used.valid) {
-        shift_outer_edges(m.corners_px, used.bias_px, intrinsics_, distorted_, undistorted_);
+      // Its own per axis; the frame's or the camera's (pooled over directions) in its place.
+      const EdgeBiasEstimate& pooled = frame_.valid ? frame_ : running_;
+      if (e.valid) {
+        shift_outer_edges(m.corners_px, e.axis_bias_px, intrinsics_, distorted_, undistorted_);
+      } else if (pooled.valid) {
+        shift_outer_edges(m.corners_px, {pooled.bias_px, pooled.bias_px}, intrinsics_, distorted_,
+                          undistorted_);
       }
       break;
     }

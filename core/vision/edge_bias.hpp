@@ -52,6 +52,9 @@ struct EdgeBiasParams {
 struct EdgeBiasEstimate {
   bool valid = false;
   double bias_px = 0;   // towards the white side (> 0: black shapes look larger than they are)
+  // A marker's, per direction: of its edges x = c (its sides x = 0 and x = n included) and of
+  // y = c (marker units, MarkerObservation's corner order); bias_px is their weighted mean.
+  std::array<double, 2> axis_bias_px = {0, 0};
   double sigma_px = 0;  // 1-sigma uncertainty of bias_px from the crossings' scatter
   int crossings = 0;    // crossings the estimate rests on
 };
