@@ -14,9 +14,14 @@
 // its homography predicts an edge x = c (its white side towards +x: s = +1, towards -x: s = -1)
 // at x_true - δ (1 - 2c/n) along +x (to first order), while its step is located at x_true + s δ.
 // The residual r = measured - predicted is δ (s + 1 - 2c/n) =: δ a. Least squares over a marker's
-// crossings gives δ; the quad is moved by it (each side inwards by δ) and the step repeated
-// against the moved quad: r - s δ_applied = a (δ - δ_applied), which removes what the first
-// order misses (perspective).
+// crossings gives δ (one for the edges x = c with the sides x = 0, n, one for y = c, where the
+// cells are wide enough: a step's bias depends on its direction against the pixel grid); the
+// quad is moved by it (each side inwards by its δ) and the step repeated against the moved
+// quad: r - s δ_applied = a (δ - δ_applied), which removes what the first order misses
+// (perspective). Profiles run along the marker's axes (they stay in their row or column of
+// cells however sheared the view) and are centred on their own steps, as the outer edges'
+// second refinement pass is (with sharpening the step found depends a little on where the
+// profile's ends fall in the overshoot).
 #pragma once
 
 #include <Eigen/Core>
