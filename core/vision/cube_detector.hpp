@@ -21,8 +21,9 @@ namespace cubexr::vision {
 
 struct CubeDetectorParams {
   // markers.refine_edges is applied here, after detection; markers whose edges do not give a
-  // clean quad keep the detector's corners with unrefined_corner_sigma_px. markers.gamma is the linearisation; a wrong tone curve moves every
-  // edge (assuming 2.2 on a linear camera: ~0.3 px at blur 0.6 px), which edge_bias removes.
+  // clean quad keep the detector's corners with unrefined_corner_sigma_px. markers.gamma is the
+  // linearisation; a wrong tone curve moves every edge (assuming 2.2 on a linear camera: ~0.4 px
+  // at blur 0.6 px), which edge_bias removes.
   DetectorParams markers;
   // The edges' bias from the tone curve and sharpening, measured on each marker's own pattern
   // and removed from its refined corners (edge_bias.hpp): the pose does not depend on

@@ -218,29 +218,27 @@ EdgeBiasEstimate EdgeBiasCorrector::measure_marker(const cv::Mat& gray,
   sample_half_px_.clear();
   for (const PatternEdge& e : edges_by_id_[static_cast<size_t>(id)]) {
     for (double along = e.from + 0.5; along < e.to - 0.25; along += sample_step) {
-      {
-        const double X = e.constant_x ? e.c : along, Y = e.constant_x ? along : e.c;
-        const cv::Point2d p = map_point(H0, X, Y);
-        // Along the marker's axis across the edge (the image of +x for an edge x = c): the
-        // profile then stays in its row or column of cells however sheared the grid looks (one
-        // perpendicular to the edge would cut into the neighbouring cells). Where it crosses the
-        // edge is all that counts; its distance to the predicted edge is taken perpendicularly.
-        const cv::Point2d next = e.constant_x ? map_point(H0, X + 1, Y) : map_point(H0, X, Y + 1);
-        const cv::Point2d prev = e.constant_x ? map_point(H0, X - 1, Y) : map_point(H0, X, Y - 1);
-        const cv::Point2d across = next - p;
-        const double across_px = std::hypot(across.x, across.y);
-        const cv::Point2d normal = across / across_px;
-        // The profile stays within the two cells: a level read in the next cell pulls the step
-        // towards black.
-        const double width_px = std::min(across_px, std::hypot(prev.x - p.x, prev.y - p.y));
-        if (width_px < kMinCellWidthPx) continue;
-        // As long as the outer edges' profiles (with sharpening the step found depends a little
-        // on where the profile's ends fall in the overshoot), shorter where the cells are.
-        sample_half_px_.push_back(std::min(outer_half_px, marker_profile_half_px(width_px)));
-        samples_.push_back(p);
-        samples_.push_back(p + normal);
-        sample_edges_.push_back(&e);
-      }
+      const double X = e.constant_x ? e.c : along, Y = e.constant_x ? along : e.c;
+      const cv::Point2d p = map_point(H0, X, Y);
+      // Along the marker's axis across the edge (the image of +x for an edge x = c): the
+      // profile then stays in its row or column of cells however sheared the grid looks (one
+      // perpendicular to the edge would cut into the neighbouring cells). Where it crosses the
+      // edge is all that counts; its distance to the predicted edge is taken perpendicularly.
+      const cv::Point2d next = e.constant_x ? map_point(H0, X + 1, Y) : map_point(H0, X, Y + 1);
+      const cv::Point2d prev = e.constant_x ? map_point(H0, X - 1, Y) : map_point(H0, X, Y - 1);
+      const cv::Point2d across = next - p;
+      const double across_px = std::hypot(across.x, across.y);
+      const cv::Point2d normal = across / across_px;
+      // The profile stays within the two cells: a level read in the next cell pulls the step
+      // towards black.
+      const double width_px = std::min(across_px, std::hypot(prev.x - p.x, prev.y - p.y));
+      if (width_px < kMinCellWidthPx) continue;
+      // As long as the outer edges' profiles (with sharpening the step found depends a little
+      // on where the profile's ends fall in the overshoot), shorter where the cells are.
+      sample_half_px_.push_back(std::min(outer_half_px, marker_profile_half_px(width_px)));
+      samples_.push_back(p);
+      samples_.push_back(p + normal);
+      sample_edges_.push_back(&e);
     }
   }
   if (distorted) {
