@@ -12,7 +12,8 @@ CubeDetector::CubeDetector(CubeModel model, CameraIntrinsics intrinsics, CubeDet
     : params_(params),
       estimator_(model, intrinsics, params.pose),
       edge_tracker_(std::move(model), std::move(intrinsics), params.edges),
-      lut_(make_linearisation_lut(params.markers.gamma)) {
+      lut_(make_linearisation_lut(params.markers.gamma)),
+      edge_bias_(estimator_.model().family, &estimator_.intrinsics(), params.edge_bias) {
   DetectorParams raw = params_.markers;
   raw.refine_edges = false;  // refined here, so that a marker whose edges fail is dropped
   markers_ = make_marker_detector(estimator_.model().family, raw, &estimator_.intrinsics());
@@ -22,6 +23,7 @@ void CubeDetector::find_markers(const cv::Mat& gray, std::span<const cv::Rect> r
   markers_->detect(gray, last_.markers, rois);
   if (!params_.markers.refine_edges || last_.markers.empty()) return;
   const int cells = estimator_.model().family.cells();
+  edge_bias_.begin_frame();
   for (MarkerObservation& m : last_.markers) {
     const MarkerRefinement r =
         refine_marker_corners(gray, m.corners_px, cells, &estimator_.intrinsics(), lut_);
@@ -29,7 +31,9 @@ void CubeDetector::find_markers(const cv::Mat& gray, std::span<const cv::Rect> r
     // detector's corners stay, weighted as what they are, so the joint pose barely leans on
     // them but a marker that is all there is still counts.
     m.corner_sigma_px = r.ok ? r.corner_sigma_px : params_.unrefined_corner_sigma_px;
+    if (r.ok) edge_bias_.measure(gray, m, lut_);
   }
+  edge_bias_.apply(last_.markers);
 }
 
 bool CubeDetector::edge_fit(const cv::Mat& gray, const Eigen::Isometry3d& start_T_C_B,

@@ -92,3 +92,8 @@ cubexr_add_test(cubexr_edge_tracker_test
   SOURCES edge_tracker_test.cpp
   LIBS cubexr_vision cubexr_sim_camera
   LABELS unit)
+# the edge bias of issue 14 (any tone curve, sharpening) on the camera pipeline's renders.
+cubexr_add_test(cubexr_edge_bias_test
+  SOURCES edge_bias_test.cpp
+  LIBS cubexr_sim_camera cubexr_vision
+  LABELS unit)
