@@ -1,7 +1,9 @@
 // `cubexr camsim`: makes a simulated camera stream (core/fusion/camera_stream_sim.hpp) from the
 // optical reference of a BROAD-format recording (`ref_qw..qz` = q_W_I in ENU, `ref_px..pz` the
 // marker position in m, NaN where the markers were lost): frames at a fixed rate with pose noise,
-// a latency, drops and occlusion bursts, written as a camera CSV for `cubexr fuse`.
+// a latency, drops and occlusion bursts, and with --exposure-ms motion-correlated losses (frames
+// smeared beyond --max-smear-px lost, the others noisier with their smear), written as a camera
+// CSV for `cubexr fuse`.
 //
 // Exit codes: 0 success; 1 no frame could be made (the reference has no rows with both a
 // quaternion and a position); 4 bad arguments, an unreadable or malformed input, or an
@@ -38,6 +40,12 @@ struct CamsimOptions {
   double drop = 0.05;
   std::string occlude = "1.2,10";
   std::string depth_axis = "0,1,0";
+  double exposure_ms = 0.0;
+  double max_smear_px = 12.0;
+  double distance_m = 0.5;
+  double focal_px = 900.0;
+  double extent_mm = 52.0;
+  double smear_noise = 0.1;
   uint64_t seed = 1;
 };
 
@@ -71,6 +79,12 @@ void run_camsim(const CamsimOptions& o) {
   }
   const std::vector<double> axis = parse_numbers("--depth-axis", o.depth_axis, 3, "X,Y,Z");
   params.depth_axis_W = Eigen::Vector3d(axis[0], axis[1], axis[2]);
+  params.exposure_s = o.exposure_ms * 1e-3;
+  params.max_smear_px = o.max_smear_px;
+  params.camera_distance_m = o.distance_m;
+  params.focal_px = o.focal_px;
+  params.body_extent_m = o.extent_mm * 1e-3;
+  params.noise_growth_per_smear_px = o.smear_noise;
   params.seed = o.seed;
 
   std::vector<imu::ImuCsvRow> rows;
@@ -143,6 +157,29 @@ void register_camsim(CLI::App& app) {
   cmd->add_option("--occlude", options->occlude,
                   "Occlusion bursts DURATION_S,PERIOD_S (mean time between starts, uniform "
                   "+-25%); 0: none")
+      ->capture_default_str();
+  cmd->add_option("--exposure-ms", options->exposure_ms,
+                  "Exposure time (ms): motion blur from the reference's velocities; 0: none")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-smear-px", options->max_smear_px,
+                  "Frames whose smear over the exposure exceeds this (px) are lost")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--distance-m", options->distance_m,
+                  "Camera-to-body distance for the smear (m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--focal-px", options->focal_px, "Focal length for the smear (px)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--extent-mm", options->extent_mm,
+                  "The body's extent for the rotational smear (mm; 52: a 60 mm cube's corners)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--smear-noise", options->smear_noise,
+                  "Noise growth with the smear: every sigma x (1 + this * smear px)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--seed", options->seed, "Random seed (same seed, same stream)")
       ->capture_default_str();

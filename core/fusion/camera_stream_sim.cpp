@@ -1,7 +1,9 @@
 #include "core/fusion/camera_stream_sim.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -74,6 +76,18 @@ void validate(const CameraStreamParams& p) {
     check_param(std::isfinite(p.occlusion_period_s) && p.occlusion_period_s > 0.0,
                 "occlusion_period_s", p.occlusion_period_s, "finite and > 0");
   }
+  check_param(non_negative(p.exposure_s), "exposure_s", p.exposure_s, "finite and >= 0");
+  if (p.exposure_s > 0.0) {
+    const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+    check_param(positive(p.camera_distance_m), "camera_distance_m", p.camera_distance_m,
+                "finite and > 0");
+    check_param(positive(p.focal_px), "focal_px", p.focal_px, "finite and > 0");
+    check_param(non_negative(p.body_extent_m), "body_extent_m", p.body_extent_m,
+                "finite and >= 0");
+    check_param(positive(p.max_smear_px), "max_smear_px", p.max_smear_px, "finite and > 0");
+    check_param(non_negative(p.noise_growth_per_smear_px), "noise_growth_per_smear_px",
+                p.noise_growth_per_smear_px, "finite and >= 0");
+  }
   const double axis_norm = p.depth_axis_W.norm();
   check_param(std::isfinite(axis_norm) && axis_norm > 1e-9, "|depth_axis_W|", axis_norm,
               "finite and > 0");
@@ -86,7 +100,49 @@ Eigen::Quaterniond exp_rotation(const Eigen::Vector3d& theta) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(angle, theta / angle));
 }
 
+struct ReferencePose {
+  Eigen::Vector3d p_W_M;
+  Eigen::Quaterniond q_W_M;
+};
+
+// The reference at t: lerp and slerp between the bracketing rows, both with a reference (the
+// last row alone at its own time); none outside the rows or where a bracketing row lacks one.
+std::optional<ReferencePose> reference_at(const std::vector<ReferenceRow>& reference, double t) {
+  if (reference.empty() || t < reference.front().t_s || t > reference.back().t_s) {
+    return std::nullopt;
+  }
+  const auto after = std::upper_bound(
+      reference.begin(), reference.end(), t,
+      [](double time, const ReferenceRow& row) { return time < row.t_s; });
+  const ReferenceRow& a = *(after - 1);
+  if (!a.has_ref) return std::nullopt;
+  if (after == reference.end()) return ReferencePose{a.p_W_M, a.q_W_M.normalized()};
+  const ReferenceRow& b = *after;
+  if (!b.has_ref) return std::nullopt;
+  const double s = (t - a.t_s) / (b.t_s - a.t_s);
+  return ReferencePose{(1.0 - s) * a.p_W_M + s * b.p_W_M,
+                       a.q_W_M.normalized().slerp(s, b.q_W_M.normalized())};
+}
+
 }  // namespace
+
+double exposure_smear_px(const std::vector<ReferenceRow>& reference, double t_s,
+                         const CameraStreamParams& params) {
+  if (!(params.exposure_s > 0.0)) return 0.0;
+  const std::optional<ReferencePose> centre = reference_at(reference, t_s);
+  if (!centre) return 0.0;
+  const double half = 0.5 * params.exposure_s;
+  const ReferencePose start = reference_at(reference, t_s - half).value_or(*centre);
+  const ReferencePose end = reference_at(reference, t_s + half).value_or(*centre);
+  const Eigen::Vector3d depth = params.depth_axis_W.normalized();
+  const Eigen::Vector3d dp = end.p_W_M - start.p_W_M;
+  const double along = std::abs(dp.dot(depth));
+  const double across = (dp - dp.dot(depth) * depth).norm();
+  const double angle = start.q_W_M.angularDistance(end.q_W_M);
+  const double Z = params.camera_distance_m;
+  const double r = params.body_extent_m;
+  return params.focal_px / Z * (across + along * r / Z + r * angle);
+}
 
 std::vector<CameraCsvRow> simulate_camera_stream(const std::vector<ReferenceRow>& reference,
                                                  const CameraStreamParams& params) {
@@ -150,13 +206,18 @@ std::vector<CameraCsvRow> simulate_camera_stream(const std::vector<ReferenceRow>
       q = q.slerp(s, b.q_W_M.normalized());
     }
 
+    const double smear_px = exposure_smear_px(reference, t, params);
+    if (smear_px > params.max_smear_px) continue;
+    const double noise_scale = 1.0 + params.noise_growth_per_smear_px * smear_px;
+
     CameraCsvRow frame;
     frame.t_s = t;
     frame.arrival_s = t + params.latency_s + params.latency_jitter_s * jitter_draw;
-    frame.q_W_M = (exp_rotation(rotation_sigma_rad * d_theta) * q).normalized();
+    frame.q_W_M = (exp_rotation(noise_scale * rotation_sigma_rad * d_theta) * q).normalized();
     frame.p_W_M = p +
-                  params.position_sigma_lateral_m * (d_pos.x() * lateral1 + d_pos.y() * lateral2) +
-                  params.position_sigma_depth_m * d_pos.z() * depth;
+                  noise_scale * params.position_sigma_lateral_m *
+                      (d_pos.x() * lateral1 + d_pos.y() * lateral2) +
+                  noise_scale * params.position_sigma_depth_m * d_pos.z() * depth;
     frames.push_back(frame);
   }
   return frames;

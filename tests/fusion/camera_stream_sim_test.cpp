@@ -247,11 +247,129 @@ TEST(CameraStreamSimTest, RejectsBadParamsAndReference) {
   EXPECT_THROW(
       simulate_camera_stream(ref, with([](auto& p) { p.depth_axis_W = Eigen::Vector3d::Zero(); })),
       std::invalid_argument);
+  EXPECT_THROW(simulate_camera_stream(ref, with([](auto& p) { p.exposure_s = -0.01; })),
+               std::invalid_argument);
+  EXPECT_THROW(simulate_camera_stream(ref, with([](auto& p) {
+                 p.exposure_s = 0.01;
+                 p.max_smear_px = 0.0;
+               })),
+               std::invalid_argument);
+  EXPECT_THROW(simulate_camera_stream(ref, with([](auto& p) {
+                 p.exposure_s = 0.01;
+                 p.focal_px = std::nan("");
+               })),
+               std::invalid_argument);
+  EXPECT_THROW(simulate_camera_stream(ref, with([](auto& p) {
+                 p.exposure_s = 0.01;
+                 p.camera_distance_m = -0.5;
+               })),
+               std::invalid_argument);
   EXPECT_NO_THROW(simulate_camera_stream(ref, with([](auto& p) { p.latency_s = 0.0; })));
   auto unordered = ref;
   std::swap(unordered[3].t_s, unordered[4].t_s);
   EXPECT_THROW(simulate_camera_stream(unordered, CameraStreamParams{}), std::invalid_argument);
   EXPECT_TRUE(simulate_camera_stream({}, CameraStreamParams{}).empty());
+}
+
+// A body translating across the optical axis at `speed_m_s` along x, then turning at `rate_rad_s`
+// about z; 1 kHz rows, `seconds` of each.
+std::vector<ReferenceRow> translate_then_turn(double speed_m_s, double rate_rad_s,
+                                              double seconds) {
+  std::vector<ReferenceRow> ref;
+  const auto n = static_cast<size_t>(seconds * 1000.0);
+  for (size_t i = 0; i < 2 * n; ++i) {
+    ReferenceRow r;
+    r.t_s = 0.001 * static_cast<double>(i);
+    r.has_ref = true;
+    const double t_move = std::min(r.t_s, seconds);
+    const double t_turn = std::max(0.0, r.t_s - seconds);
+    r.p_W_M = Eigen::Vector3d(speed_m_s * t_move, 0.5, 0.0);
+    r.q_W_M = Eigen::Quaterniond(Eigen::AngleAxisd(rate_rad_s * t_turn, Eigen::Vector3d::UnitZ()));
+    ref.push_back(r);
+  }
+  return ref;
+}
+
+TEST(CameraStreamSimTest, SmearFromTranslationAndRotation) {
+  CameraStreamParams p = clean_params();
+  p.exposure_s = 0.010;
+  // 0.5 m/s across the optical axis (y): 5 mm in 10 ms, at 0.5 m and 900 px: 9 px.
+  const auto ref = translate_then_turn(0.5, 10.0, 2.0);
+  EXPECT_NEAR(exposure_smear_px(ref, 1.0, p), 9.0, 1e-6);
+  // 10 rad/s: 0.1 rad in 10 ms at the 52 mm extent: 5.2 mm, 9.36 px.
+  EXPECT_NEAR(exposure_smear_px(ref, 3.0, p), 900.0 / 0.5 * 0.052 * 0.1, 1e-6);
+  // Along the optical axis a translation only scales the image: r/Z of the lateral smear.
+  p.depth_axis_W = Eigen::Vector3d::UnitX();
+  EXPECT_NEAR(exposure_smear_px(ref, 1.0, p), 9.0 * 0.052 / 0.5, 1e-6);
+  // No exposure, no smear; a reference row lost at the centre, none either.
+  p.exposure_s = 0.0;
+  EXPECT_EQ(exposure_smear_px(ref, 1.0, p), 0.0);
+  p.exposure_s = 0.010;
+  auto holed = ref;
+  holed[1000].has_ref = false;
+  EXPECT_EQ(exposure_smear_px(holed, 1.0, p), 0.0);
+  // The smear doubles with the exposure.
+  p.depth_axis_W = Eigen::Vector3d::UnitY();
+  p.exposure_s = 0.020;
+  EXPECT_NEAR(exposure_smear_px(ref, 1.0, p), 18.0, 1e-6);
+}
+
+TEST(CameraStreamSimTest, FramesSmearedBeyondTheLimitAreLost) {
+  CameraStreamParams p = clean_params();
+  p.rotation_sigma_deg = 0.0;
+  p.position_sigma_lateral_m = 0.0;
+  p.position_sigma_depth_m = 0.0;
+  // 1 m/s: 18 px, lost; then 5 rad/s: 4.7 px, kept.
+  const auto ref = translate_then_turn(1.0, 5.0, 3.0);
+  const auto clean = simulate_camera_stream(ref, p);
+  p.exposure_s = 0.010;
+  const auto blurred = simulate_camera_stream(ref, p);
+  // The first frame's exposure starts before the reference: half of it is seen (9 px), kept.
+  size_t moving = 0, turning = 0;
+  for (const auto& f : blurred) {
+    if (f.t_s > 0.006) (f.t_s < 3.0 - 0.006 ? moving : turning) += 1;
+  }
+  EXPECT_EQ(moving, 0u);
+  size_t clean_turning = 0;
+  for (const auto& f : clean) clean_turning += f.t_s >= 3.0 - 0.006 ? 1 : 0;
+  EXPECT_EQ(turning, clean_turning);
+  // A higher limit keeps them; a shorter exposure too.
+  p.max_smear_px = 20.0;
+  EXPECT_EQ(simulate_camera_stream(ref, p).size(), clean.size());
+  p.max_smear_px = 12.0;
+  p.exposure_s = 0.005;  // 9 px
+  EXPECT_EQ(simulate_camera_stream(ref, p).size(), clean.size());
+}
+
+TEST(CameraStreamSimTest, NoiseGrowsWithTheSmear) {
+  // 0.5 m/s for 300 s: 9 px every frame, the sigmas × 1.9 with the default growth.
+  const double speed = 0.5;
+  std::vector<ReferenceRow> ref;
+  for (size_t i = 0; i <= 30000; ++i) {
+    ReferenceRow r;
+    r.t_s = 0.01 * static_cast<double>(i);
+    r.has_ref = true;
+    r.p_W_M = Eigen::Vector3d(speed * r.t_s, 0.5, 0.0);
+    ref.push_back(r);
+  }
+  CameraStreamParams p = clean_params();
+  p.exposure_s = 0.010;
+  const auto frames = simulate_camera_stream(ref, p);
+  ASSERT_GT(frames.size(), 8000u);
+  double lateral_sq = 0.0, depth_sq = 0.0, rot_sq = 0.0;
+  for (const auto& f : frames) {
+    const Eigen::Vector3d dp = f.p_W_M - Eigen::Vector3d(speed * f.t_s, 0.5, 0.0);
+    lateral_sq += dp.x() * dp.x() + dp.z() * dp.z();
+    depth_sq += dp.y() * dp.y();
+    const double angle = f.q_W_M.angularDistance(Eigen::Quaterniond::Identity());
+    rot_sq += angle * angle;
+  }
+  const auto n = static_cast<double>(frames.size());
+  const double scale = 1.0 + 0.1 * 9.0;
+  // ~9000 frames: sample sigmas within ±2.3 % (3 sigma); margins 5 %.
+  EXPECT_NEAR(std::sqrt(lateral_sq / (2.0 * n)), 0.002 * scale, 0.002 * scale * 0.05);
+  EXPECT_NEAR(std::sqrt(depth_sq / n), 0.008 * scale, 0.008 * scale * 0.05);
+  EXPECT_NEAR(std::sqrt(rot_sq / (3.0 * n)) / kDegToRad, 0.7 * scale, 0.7 * scale * 0.05);
 }
 
 // A real recording: frames only where the optical reference exists, at the default rate.

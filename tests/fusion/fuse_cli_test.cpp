@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -104,6 +105,48 @@ TEST_F(FusionCliTest, CamsimWritesTheRequestedStream) {
   EXPECT_LT(defaults.size(), 300u);
   EXPECT_GT(defaults.size(), 200u);
   EXPECT_NEAR(defaults[0].arrival_s - defaults[0].t_s, 0.040, 2e-6);
+}
+
+// --exposure-ms: frames exposed while the body moves fast are lost, the limit is --max-smear-px.
+TEST_F(FusionCliTest, CamsimExposureLosesFastFrames) {
+  // 200 Hz: 2 s still, 2 s at 1 m/s along x (across the default depth axis y: 18 px in 10 ms at
+  // 0.5 m and 900 px), 2 s still.
+  const std::string ref = tmp_.file("moving.csv");
+  {
+    std::ofstream out(ref);
+    out << "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,ref_qw,ref_qx,ref_qy,ref_qz,ref_px,ref_py,"
+           "ref_pz,movement\n";
+    for (int i = 0; i < 1200; ++i) {
+      const double t = 0.005 * i;
+      const double x = std::clamp(t - 2.0, 0.0, 2.0);
+      out << t << ",0,0,0,0,0," << kG << ",0,20,-40,1,0,0,0," << x << ",0,0,1\n";
+    }
+  }
+  const std::string cam = tmp_.file("cam.csv");
+  const auto frames_between = [&](double from, double to) {
+    size_t n = 0;
+    for (const auto& f : fusion::read_camera_csv(cam)) n += f.t_s > from && f.t_s < to ? 1 : 0;
+    return n;
+  };
+  std::string err;
+  const std::vector<std::string> clean = {"--reference", ref, "--out", cam, "--drop", "0",
+                                          "--occlude", "0"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = clean;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return camsim(args, &err);
+  };
+  ASSERT_EQ(with({"--exposure-ms", "10"}), 0) << err;
+  EXPECT_EQ(frames_between(2.01, 3.99), 0u);
+  EXPECT_GT(frames_between(0.0, 1.99), 55u);
+  EXPECT_GT(frames_between(4.01, 6.0), 55u);
+  ASSERT_EQ(with({"--exposure-ms", "10", "--max-smear-px", "20"}), 0) << err;
+  EXPECT_GT(frames_between(2.01, 3.99), 55u);
+  // Farther away the smear is smaller: 9 px at 1 m.
+  ASSERT_EQ(with({"--exposure-ms", "10", "--distance-m", "1"}), 0) << err;
+  EXPECT_GT(frames_between(2.01, 3.99), 55u);
+  EXPECT_NE(with({"--exposure-ms", "-1"}), 0);
+  EXPECT_NE(with({"--exposure-ms", "10", "--max-smear-px", "0"}), 0);
 }
 
 TEST_F(FusionCliTest, CamsimBadInputIsNamed) {
