@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/fusion/camera_stream_sim.hpp"
+#include "core/fusion/eskf_fusion.hpp"
 #include "core/fusion/fusion_metrics.hpp"
 #include "core/fusion/offline_fusion.hpp"
 #include "core/fusion/pose_fusion.hpp"
@@ -57,6 +58,7 @@ class HoldLastPose final : public fusion::PoseFusion {
   fusion::FusedPose pose() const override {
     fusion::FusedPose p;
     p.valid = has_;
+    p.position_valid = has_;
     p.t_ns = t_ns_;
     p.q_W_M = last_.q_W_M;
     p.p_W_M = last_.p_W_M;
@@ -102,6 +104,21 @@ std::unique_ptr<fusion::PoseFusion> make_mode(const std::string& mode,
                                               const fusion::FusionSetup& setup) {
   if (mode == "hold") return std::make_unique<HoldLastPose>();
   return fusion::make_pose_fusion(mode, setup);
+}
+
+// The modes of the outage table: the ESKF, the ESKF as it was before issue 14
+// (EskfFusion::legacy_params), the seed's method and holding the last pose.
+const std::vector<std::string>& outage_modes() {
+  static const std::vector<std::string> modes = {"eskf", "eskf before", "seed", "hold"};
+  return modes;
+}
+
+std::unique_ptr<fusion::PoseFusion> make_outage_mode(const std::string& mode,
+                                                     const fusion::FusionSetup& setup) {
+  if (mode == "eskf before") {
+    return std::make_unique<fusion::EskfFusion>(setup, fusion::EskfFusion::legacy_params());
+  }
+  return make_mode(mode, setup);
 }
 
 void score_run(const std::string& mode, const fusion::FusionSetup& setup,
@@ -165,6 +182,108 @@ void broad(const std::string& dir, int seeds) {
   for (const auto& mode : kModes) print_row("**mean**", mode, total[mode].mean());
   std::printf("\nTargets (ESKF, mean over trials): orientation ≤ 0.5°, position ≤ 10 mm, ≤ 15 mm "
               "after 0.5 s and ≤ 40 mm after 1 s without camera.\n\n");
+}
+
+// BROAD with a camera that loses the frames its exposure smears (issue 14): every trial, seeds
+// 1..N, per trial the figures of an outage-prone camera (fusion_metrics.hpp: OutageErrors).
+struct OutageScore {
+  double rot_deg = 0, pos_near_mm = 0, max_mm = 0, worst_return_mm = 0;
+  std::vector<double> returns_mm;
+  int n = 0;
+  void add(const fusion::OutageErrors& e) {
+    rot_deg += e.orientation_rmse_deg;
+    pos_near_mm += e.position_rmse_near_camera_mm;
+    max_mm = std::max(max_mm, e.max_position_error_mm);
+    if (!e.after_return_mm.empty()) worst_return_mm = std::max(worst_return_mm, e.worst_after_return_mm);
+    returns_mm.insert(returns_mm.end(), e.after_return_mm.begin(), e.after_return_mm.end());
+    ++n;
+  }
+  double median_return_mm() const {
+    if (returns_mm.empty()) return std::nan("");
+    std::vector<double> v = returns_mm;
+    std::sort(v.begin(), v.end());
+    const size_t m = v.size() / 2;
+    return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+  }
+};
+
+void broad_motion_camera(const std::string& dir, int seeds) {
+  std::vector<std::filesystem::path> files;
+  if (std::filesystem::is_directory(dir)) {
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+      if (e.path().extension() == ".csv") files.push_back(e.path());
+    }
+  }
+  std::sort(files.begin(), files.end());
+  if (files.empty()) return;
+  fusion::CameraStreamParams cam;
+  cam.exposure_s = 0.010;
+  cam.max_smear_px = 12.0;
+  std::printf("## BROAD + motion-correlated camera (%.0f ms exposure, %.0f px limit; camsim "
+              "defaults otherwise, seeds 1..%d, lever arm unknown)\n\n",
+              cam.exposure_s * 1e3, cam.max_smear_px, seeds);
+  std::printf("| trial | frames kept %% | longest gap s | mode | orientation RMSE ° | position RMSE "
+              "≤ 1 s from a frame mm | max position error mm | 0.5 s after a return: median mm "
+              "| worst mm |\n");
+  std::printf("| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: |\n");
+  fusion::FusionSetup setup;
+  setup.lever_arm_known = false;
+  struct Summary {
+    double rot = 0, pos = 0, worst_rot = 0, worst_pos = 0, max_mm = 0, worst_return = 0;
+    std::vector<double> returns;
+    int trials = 0;
+  };
+  std::map<std::string, Summary> summary;
+  for (const auto& path : files) {
+    const auto rows = imu::read_imu_csv(path.string());
+    const auto reference = fusion::reference_rows(rows);
+    std::map<std::string, OutageScore> per_trial;
+    double kept = 0.0, longest_gap = 0.0;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      cam.seed = static_cast<uint64_t>(seed);
+      const auto camera = fusion::simulate_camera_stream(reference, cam);
+      fusion::CameraStreamParams clean = cam;
+      clean.exposure_s = 0.0;
+      kept += static_cast<double>(camera.size()) /
+              static_cast<double>(std::max<size_t>(1, fusion::simulate_camera_stream(reference, clean).size()));
+      for (size_t k = 0; k + 1 < camera.size(); ++k) {
+        longest_gap = std::max(longest_gap, camera[k + 1].t_s - camera[k].t_s);
+      }
+      for (const auto& mode : outage_modes()) {
+        auto f = make_outage_mode(mode, setup);
+        const fusion::OfflineFusionResult run = fusion::run_offline_fusion(*f, rows, camera);
+        per_trial[mode].add(fusion::outage_errors(run.poses, run.valid, reference, camera));
+      }
+    }
+    const std::string trial = path.filename().string().substr(0, 2);
+    for (const auto& mode : outage_modes()) {
+      const OutageScore& s = per_trial[mode];
+      const double rot = s.rot_deg / s.n, pos = s.pos_near_mm / s.n;
+      std::printf("| %s | %.0f | %.1f | %s | %.3f | %.2f | %.0f | %.1f | %.1f |\n", trial.c_str(),
+                  100.0 * kept / seeds, longest_gap, mode.c_str(), rot, pos, s.max_mm,
+                  s.median_return_mm(), s.worst_return_mm);
+      Summary& m = summary[mode];
+      m.rot += rot;
+      m.pos += pos;
+      m.worst_rot = std::max(m.worst_rot, rot);
+      m.worst_pos = std::max(m.worst_pos, pos);
+      m.max_mm = std::max(m.max_mm, s.max_mm);
+      m.worst_return = std::max(m.worst_return, s.worst_return_mm);
+      m.returns.insert(m.returns.end(), s.returns_mm.begin(), s.returns_mm.end());
+      ++m.trials;
+    }
+  }
+  for (const auto& mode : outage_modes()) {
+    const Summary& m = summary.at(mode);
+    OutageScore pooled;
+    pooled.returns_mm = m.returns;
+    std::printf("| **mean** (worst trial) | | | %s | %.3f (%.3f) | %.2f (%.2f) | %.0f | %.1f | %.1f |\n",
+                mode.c_str(), m.rot / m.trials, m.worst_rot, m.pos / m.trials, m.worst_pos, m.max_mm,
+                pooled.median_return_mm(), m.worst_return);
+  }
+  std::printf("\nTargets (ESKF, issue 14): orientation ≤ 0.6° mean and ≤ 1° every trial; position "
+              "≤ 20 mm mean and ≤ 50 mm every trial; never > 1000 mm from the truth; 0.5 s after "
+              "a return from a gap ≥ 1 s ≤ 5 mm median and ≤ 20 mm worst.\n\n");
 }
 
 // A hand motion after 10 s at rest, sensed by a calibrated cube's MPU-9250 at 1 kHz.
@@ -263,6 +382,7 @@ int main(int argc, char** argv) {
     }
   }
   broad(dir, seeds);
+  broad_motion_camera(dir, seeds);
   simulated(sim_seconds, seeds);
   return 0;
 }

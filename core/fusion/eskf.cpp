@@ -175,10 +175,12 @@ void inject_error(EskfState& x, EskfCovariance& P, const Eigen::Matrix<double, k
 template <int D>
 UpdateOutcome apply_update(EskfState& x, EskfCovariance& P, const Eigen::Matrix<double, D, 1>& r,
                            const Eigen::Matrix<double, D, kEskfDim>& H,
-                           const Eigen::Matrix<double, D, D>& Rm, double gate_chi2) {
+                           const Eigen::Matrix<double, D, D>& Rm, double gate_chi2,
+                           double joseph_ratio) {
   UpdateOutcome out;
   const Eigen::Matrix<double, kEskfDim, D> PHt = P * H.transpose();
-  const Eigen::Matrix<double, D, D> S = H * PHt + Rm;
+  const Eigen::Matrix<double, D, D> HPHt = H * PHt;
+  const Eigen::Matrix<double, D, D> S = HPHt + Rm;
   const Eigen::LDLT<Eigen::Matrix<double, D, D>> ldlt(S);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return out;
   out.mahalanobis_sq = r.dot(ldlt.solve(r));
@@ -188,10 +190,17 @@ UpdateOutcome apply_update(EskfState& x, EskfCovariance& P, const Eigen::Matrix<
   const Eigen::Matrix<double, kEskfDim, D> K = ldlt.solve(PHt.transpose()).transpose();
   const Eigen::Matrix<double, kEskfDim, 1> dx = K * r;
   if (!dx.allFinite()) return out;
-  // P − K S Kᵀ = P − K (P Hᵀ)ᵀ: the optimal-gain form, 40·40·D multiply-adds instead of the
-  // Joseph form's 2·40³ (a third of the filter's cost at 30 Hz); symmetrised against round-off.
-  P.noalias() -= K * PHt.transpose();
-  P = 0.5 * (P + P.transpose()).eval();
+  if (HPHt.diagonal().maxCoeff() > joseph_ratio * Rm.diagonal().minCoeff()) {
+    // Joseph form (header): only for a prior far wider than the measurement.
+    const EskfCovariance A = EskfCovariance::Identity() - K * H;
+    P = (A * P * A.transpose()).eval();
+    P.noalias() += K * Rm * K.transpose();
+  } else {
+    // P − K S Kᵀ = P − K (P Hᵀ)ᵀ: the optimal-gain form, 40·40·D multiply-adds instead of the
+    // Joseph form's 2·40³ (a third of the filter's cost at 30 Hz).
+    P.noalias() -= K * PHt.transpose();
+  }
+  P = 0.5 * (P + P.transpose()).eval();  // symmetrised against round-off
   inject_error(x, P, dx);
   out.applied = true;
   return out;
@@ -199,10 +208,10 @@ UpdateOutcome apply_update(EskfState& x, EskfCovariance& P, const Eigen::Matrix<
 
 template UpdateOutcome apply_update<3>(EskfState&, EskfCovariance&, const Eigen::Matrix<double, 3, 1>&,
                                        const Eigen::Matrix<double, 3, kEskfDim>&,
-                                       const Eigen::Matrix<double, 3, 3>&, double);
+                                       const Eigen::Matrix<double, 3, 3>&, double, double);
 template UpdateOutcome apply_update<6>(EskfState&, EskfCovariance&, const Eigen::Matrix<double, 6, 1>&,
                                        const Eigen::Matrix<double, 6, kEskfDim>&,
-                                       const Eigen::Matrix<double, 6, 6>&, double);
+                                       const Eigen::Matrix<double, 6, 6>&, double, double);
 
 PoseResidual pose_residual(const EskfState& x, const PoseMeasurement& z,
                            const Vector3d& w_I_rad_s) {

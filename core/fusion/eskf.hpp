@@ -37,6 +37,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 
 namespace cubexr::fusion {
 
@@ -136,11 +137,17 @@ UpdateOutcome update_pose(EskfState& x, EskfCovariance& P, const PoseMeasurement
 
 // A generic linear(ised) update with a measurement of dimension D: residual r, Jacobian H
 // (D×kEskfDim), noise Rm. Used by the camera update and the rest pseudo-measurements. Gated when
-// d² > gate_chi2 (≤ 0: no gate).
+// d² > gate_chi2 (≤ 0: no gate). The covariance update is the optimal-gain form P − K S Kᵀ,
+// except when the prior is more than `joseph_ratio` times wider than the measurement (the
+// largest diagonal entry of H P Hᵀ over the smallest of Rm: a camera returning after a long
+// outage, metres of prior against a fraction of a millimetre): there the difference of two
+// nearly equal numbers loses the small posterior and can turn it negative, and the Joseph form
+// (I − KH) P (I − KH)ᵀ + K Rm Kᵀ, a sum of positive terms, is used instead.
 template <int D>
 UpdateOutcome apply_update(EskfState& x, EskfCovariance& P, const Eigen::Matrix<double, D, 1>& r,
                            const Eigen::Matrix<double, D, kEskfDim>& H,
-                           const Eigen::Matrix<double, D, D>& Rm, double gate_chi2);
+                           const Eigen::Matrix<double, D, D>& Rm, double gate_chi2,
+                           double joseph_ratio = std::numeric_limits<double>::infinity());
 
 // Adds δx to the nominal state and applies the reset Jacobian to P.
 void inject_error(EskfState& x, EskfCovariance& P, const Eigen::Matrix<double, kEskfDim, 1>& dx);

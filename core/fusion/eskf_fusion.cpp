@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace cubexr::fusion {
@@ -46,10 +47,31 @@ imu::RestDetector::Params EskfFusion::still_params() {
   return p;
 }
 
+EskfFusion::Params EskfFusion::legacy_params() {
+  Params p;
+  constexpr double kNever = std::numeric_limits<double>::infinity();
+  p.position_valid_sigma_m = kNever;
+  p.joseph_form_ratio = kNever;
+  p.outage_fade = false;
+  p.fade_period_s = kNever;
+  p.max_gyro_bias_rad_s = kNever;
+  p.max_acc_bias_m_s2 = kNever;
+  p.max_velocity_m_s = kNever;
+  p.return_consistent_poses = 0;
+  return p;
+}
+
 EskfFusion::EskfFusion(const FusionSetup& setup, const Params& params)
     : setup_(setup), params_(params), rest_detector_(params.rest), still_detector_(params.still) {
   if (params_.history_capacity < 2) throw std::invalid_argument("eskf: history_capacity < 2");
   if (!(params_.history_s > 0.0)) throw std::invalid_argument("eskf: history_s must be > 0");
+  if (!(params_.fade_period_s > 0.0)) throw std::invalid_argument("eskf: fade_period_s must be > 0");
+  if (params_.outage_fade &&
+      !(params_.fade_velocity_time_s > 0.0 && params_.fade_position_time_s > 0.0)) {
+    throw std::invalid_argument(
+        "eskf: fade_velocity_time_s and fade_position_time_s must be > 0 with outage_fade");
+  }
+  if (!(params_.anchor_time_s >= 0.0)) throw std::invalid_argument("eskf: anchor_time_s < 0");
   ring_.resize(static_cast<size_t>(params_.history_capacity));
 }
 
@@ -72,6 +94,11 @@ void EskfFusion::restart() {
   learnt_noise_.setZero();
   learnt_noise_spd_.setIdentity();
   learnt_noise_count_ = 0;
+  has_rejected_ = false;
+  consistent_rejections_ = 0;
+  anchor_t_ns_ = INT64_MIN;
+  fade_dt_s_ = 0.0;
+  resting_ = false;
 }
 
 void EskfFusion::ring_push(const ImuInterval& in) {
@@ -198,6 +225,14 @@ void EskfFusion::initialise(const CameraPose& pose, const PoseMeasurement& z,
     for (const int index : {I::kAccCrossAxis, I::kGyroCrossAxis}) {
       P_.block<6, 6>(index, index) = previous_P.block<6, 6>(index, index);
     }
+    if (params_.return_consistent_poses > 0) {
+      // The camera is back after the estimate left it: the biases may have drifted with it.
+      const auto widen = [&](int index, double sigma) {
+        for (int k = index; k < index + 3; ++k) P_(k, k) = std::max(P_(k, k), sigma * sigma);
+      };
+      widen(I::kBg, params_.initial_gyro_bias_sigma_rad_s);
+      widen(I::kBa, params_.initial_acc_bias_sigma_m_s2);
+    }
   } else {
     diag3(I::kBg, params_.initial_gyro_bias_sigma_rad_s);
     diag3(I::kBa, params_.initial_acc_bias_sigma_m_s2);
@@ -224,6 +259,10 @@ void EskfFusion::initialise(const CameraPose& pose, const PoseMeasurement& z,
   }
   initialised_ = true;
   consecutive_rejections_ = 0;
+  has_rejected_ = false;
+  consistent_rejections_ = 0;
+  anchor_t_ns_ = INT64_MIN;
+  update_anchor(t_update_ns);
   last_camera_exposure_ns_ = pose.t_exposure_ns;
   ++stats_.reinitialisations;
   // Intervals wholly before the new horizon are history the filter no longer needs.
@@ -271,6 +310,13 @@ void EskfFusion::advance_horizon_to(int64_t t_ns) {
         P_.block<3, 3>(I::kV, I::kV).diagonal().array() += dv * dv;
       }
       if (params_.rest_updates) rest_update(in, dt_s);
+      fade_dt_s_ += dt_s;
+      if (fade_dt_s_ >= params_.fade_period_s) {
+        flush_covariance();
+        enforce_bounds();
+        fade(fade_dt_s_);
+        fade_dt_s_ = 0.0;
+      }
     }
     if (in.t1_ns > t_ns) break;  // the horizon is inside this interval
     ring_pop();
@@ -283,6 +329,7 @@ void EskfFusion::rest_update(const ImuInterval& in, double dt_s) {
   const bool still = params_.still_updates &&
                      still_detector_.update(corrected_rate(horizon_, in.gyr_rad_s), in.acc_m_s2,
                                             dt_s);
+  resting_ = rest || still;
   if (!rest && !still) return;
   if (last_rest_update_ns_ != INT64_MIN &&
       ns_to_seconds(horizon_.t_ns - last_rest_update_ns_) < params_.rest_update_period_s) {
@@ -299,7 +346,7 @@ void EskfFusion::rest_update(const ImuInterval& in, double dt_s) {
   const Vector3d r = rest_detector_.gyr_mean_rad_s() - horizon_.gyro_bias_rad_s;
   const Matrix3d Rm =
       Matrix3d::Identity() * params_.rest_rate_sigma_rad_s * params_.rest_rate_sigma_rad_s;
-  apply_update<3>(horizon_, P_, r, H, Rm, params_.rest_gate_chi2);
+  apply_update<3>(horizon_, P_, r, H, Rm, params_.rest_gate_chi2, params_.joseph_form_ratio);
 }
 
 void EskfFusion::zero_velocity_update() {
@@ -308,7 +355,7 @@ void EskfFusion::zero_velocity_update() {
   const Vector3d r = -horizon_.v_W_I;
   const Matrix3d Rm =
       Matrix3d::Identity() * params_.rest_velocity_sigma_m_s * params_.rest_velocity_sigma_m_s;
-  apply_update<3>(horizon_, P_, r, H, Rm, params_.rest_gate_chi2);
+  apply_update<3>(horizon_, P_, r, H, Rm, params_.rest_gate_chi2, params_.joseph_form_ratio);
 }
 
 void EskfFusion::repropagate_now() {
@@ -392,8 +439,8 @@ bool EskfFusion::add_camera(const CameraPose& pose) {
   };
   const PoseResidual prior = residual();
   const Matrix6d HPHt = prior.H * P_ * prior.H.transpose();
-  UpdateOutcome outcome =
-      apply_update<6>(horizon_, P_, prior.r, prior.H, z.covariance, params_.gate_chi2);
+  UpdateOutcome outcome = apply_update<6>(horizon_, P_, prior.r, prior.H, z.covariance,
+                                          params_.gate_chi2, params_.joseph_form_ratio);
   bool reanchored = false;
   if (!outcome.applied) {
     const Eigen::Matrix3d S_rot = HPHt.topLeftCorner<3, 3>() + z.covariance.topLeftCorner<3, 3>();
@@ -406,14 +453,17 @@ bool EskfFusion::add_camera(const CameraPose& pose) {
       P_.block<3, 3>(I::kP, I::kP).diagonal().array() += r_p.square();
       P_.block<3, 3>(I::kV, I::kV).diagonal().array() += (r_p / t_v).square();
       const PoseResidual again = residual();
-      outcome = apply_update<6>(horizon_, P_, again.r, again.H, z.covariance, 0.0);
+      outcome = apply_update<6>(horizon_, P_, again.r, again.H, z.covariance, 0.0,
+                                params_.joseph_form_ratio);
       reanchored = outcome.applied;
       if (reanchored) ++stats_.camera_position_resets;
     }
   }
   if (!outcome.applied) {
     ++stats_.camera_rejected_gate;
-    if (++consecutive_rejections_ >= params_.reinit_after_rejections) {
+    const bool back = camera_is_back(z);
+    if (++consecutive_rejections_ >= params_.reinit_after_rejections || back) {
+      if (back) ++stats_.camera_returns;
       initialise(pose, z, horizon_.t_ns, true);
       return true;
     }
@@ -422,6 +472,10 @@ bool EskfFusion::add_camera(const CameraPose& pose) {
   }
   if (!reanchored && !pose.has_covariance) learn_camera_noise(prior);
   consecutive_rejections_ = 0;
+  has_rejected_ = false;
+  consistent_rejections_ = 0;
+  update_anchor(horizon_.t_ns);
+  enforce_bounds();
   horizon_.time_offset_s =
       std::clamp(horizon_.time_offset_s, -params_.max_time_offset_s, params_.max_time_offset_s);
   last_camera_exposure_ns_ = pose.t_exposure_ns;
@@ -462,6 +516,112 @@ void EskfFusion::learn_camera_noise(const PoseResidual& prior) {
   if (Eigen::LDLT<Matrix6d>(spd).info() == Eigen::Success) learnt_noise_spd_ = spd;
 }
 
+double EskfFusion::horizon_position_sigma_m() const {
+  return std::sqrt(std::max(0.0, P_.block<3, 3>(I::kP, I::kP).diagonal().maxCoeff()));
+}
+
+void EskfFusion::reset_block(int index, double sigma) {
+  P_.middleRows<3>(index).setZero();
+  P_.middleCols<3>(index).setZero();
+  P_.block<3, 3>(index, index) = Matrix3d::Identity() * sigma * sigma;
+}
+
+void EskfFusion::enforce_bounds() {
+  // `>` (not `!(<=)`): infinite bounds (legacy_params) never reset, whatever the state.
+  bool reset = false;
+  if (horizon_.gyro_bias_rad_s.norm() > params_.max_gyro_bias_rad_s) {
+    horizon_.gyro_bias_rad_s.setZero();
+    reset_block(I::kBg, params_.initial_gyro_bias_sigma_rad_s);
+    reset = true;
+  }
+  if (horizon_.acc_bias_m_s2.norm() > params_.max_acc_bias_m_s2) {
+    horizon_.acc_bias_m_s2.setZero();
+    reset_block(I::kBa, params_.initial_acc_bias_sigma_m_s2);
+    reset = true;
+  }
+  if (horizon_.v_W_I.norm() > params_.max_velocity_m_s) {
+    horizon_.v_W_I.setZero();
+    reset_block(I::kV, params_.fade_velocity_sigma_m_s);
+    reset = true;
+  }
+  if (reset) {
+    ++stats_.bound_resets;
+    horizon_corrected_ = true;
+  }
+}
+
+void EskfFusion::update_anchor(int64_t t_ns) {
+  if (anchor_t_ns_ == INT64_MIN || !(params_.anchor_time_s > 0.0)) {
+    anchor_p_W_I_ = horizon_.p_W_I;
+  } else {
+    const double weight_s =
+        std::clamp(ns_to_seconds(t_ns - anchor_t_ns_), 0.0, params_.anchor_max_frame_weight_s);
+    const double alpha = 1.0 - std::exp(-weight_s / params_.anchor_time_s);
+    anchor_p_W_I_ += alpha * (horizon_.p_W_I - anchor_p_W_I_);
+  }
+  anchor_t_ns_ = t_ns;
+}
+
+void EskfFusion::fade(double dt_s) {
+  if (!params_.outage_fade || resting_) return;
+  const bool position_lost = horizon_position_sigma_m() > params_.fade_position_sigma_m;
+  const double velocity_sigma_m_s =
+      std::sqrt(std::max(0.0, P_.block<3, 3>(I::kV, I::kV).diagonal().maxCoeff()));
+  const bool velocity_lost = velocity_sigma_m_s > params_.fade_velocity_sigma_threshold_m_s;
+  if (!position_lost && !velocity_lost) return;
+  // x ← D x + (I − D) c on v and p (header comment), P ← D P Dᵀ + Q. A fresh position fix with
+  // an unknown velocity (single frames after an outage) fades the velocity only.
+  const double a_v = std::exp(-dt_s / params_.fade_velocity_time_s);
+  const double a_p = position_lost ? std::exp(-dt_s / params_.fade_position_time_s) : 1.0;
+  horizon_.v_W_I *= a_v;
+  horizon_.p_W_I = anchor_p_W_I_ + a_p * (horizon_.p_W_I - anchor_p_W_I_);
+  P_.middleRows<3>(I::kV) *= a_v;
+  P_.middleCols<3>(I::kV) *= a_v;
+  P_.middleRows<3>(I::kP) *= a_p;
+  P_.middleCols<3>(I::kP) *= a_p;
+  const double sv = params_.fade_velocity_sigma_m_s, sr = params_.fade_reach_m;
+  P_.block<3, 3>(I::kV, I::kV).diagonal().array() += (1.0 - a_v * a_v) * sv * sv;
+  P_.block<3, 3>(I::kP, I::kP).diagonal().array() += (1.0 - a_p * a_p) * sr * sr;
+  horizon_corrected_ = true;
+}
+
+bool EskfFusion::camera_is_back(const PoseMeasurement& z) {
+  if (params_.return_consistent_poses <= 0) return false;
+  const Quaterniond q_estimate = (horizon_.q_W_I * horizon_.q_I_M).normalized();
+  const Matrix3d rotation_cov = z.covariance.topLeftCorner<3, 3>();
+  bool consistent = false;
+  if (has_rejected_) {
+    // The body-frame rotations between the two poses, the camera's and the estimate's: an
+    // error of the estimate (constant over the interval) cancels; the camera's noise is
+    // rotated into W by the newer pose, where its covariance is expressed.
+    const Quaterniond step_camera = rejected_q_camera_.conjugate() * z.q_W_M;
+    const Quaterniond step_estimate = rejected_q_estimate_.conjugate() * q_estimate;
+    const Vector3d r =
+        z.q_W_M.normalized() * quaternion_log(step_estimate.conjugate() * step_camera);
+    const Eigen::LDLT<Matrix3d> ldlt(rotation_cov + rejected_rotation_cov_);
+    const double d2 = ldlt.info() == Eigen::Success ? r.dot(ldlt.solve(r)) : INFINITY;
+    const double dt_s = ns_to_seconds(horizon_.t_ns - rejected_t_ns_);
+    const double position_noise_m =
+        3.0 * std::sqrt(2.0 * z.covariance.bottomRightCorner<3, 3>().diagonal().maxCoeff());
+    const double reach_m =
+        (dt_s > 0.0 ? params_.max_velocity_m_s * dt_s : 0.0) + position_noise_m;
+    consistent = std::isfinite(d2) && d2 <= params_.rotation_gate_chi2 &&
+                 (z.p_W_M - rejected_p_camera_).norm() <= reach_m;
+  }
+  consistent_rejections_ = consistent ? consistent_rejections_ + 1 : 1;
+  has_rejected_ = true;
+  rejected_t_ns_ = horizon_.t_ns;
+  rejected_q_camera_ = z.q_W_M.normalized();
+  rejected_q_estimate_ = q_estimate;
+  rejected_p_camera_ = z.p_W_M;
+  rejected_rotation_cov_ = rotation_cov;
+  // A state this uncertain has nothing to defend against a flip: two agreeing poses suffice.
+  const int needed = horizon_position_sigma_m() > params_.position_valid_sigma_m
+                         ? std::min(2, params_.return_consistent_poses)
+                         : params_.return_consistent_poses;
+  return consistent_rejections_ >= needed;
+}
+
 FusedPose EskfFusion::pose() const {
   FusedPose out;
   if (!initialised_ || !has_last_sample_) return out;
@@ -478,6 +638,7 @@ FusedPose EskfFusion::pose() const {
   out.v_W_M = now_.v_W_I + q_W_I * w_I.cross(now_.p_I_M);
   out.w_M_rad_s = q_I_M.inverse() * w_I;
   out.position_sigma_m = std::sqrt(P_.block<3, 3>(I::kP, I::kP).diagonal().maxCoeff());
+  out.position_valid = out.position_sigma_m <= params_.position_valid_sigma_m;
   out.orientation_sigma_rad = std::sqrt(P_.block<3, 3>(I::kTheta, I::kTheta).diagonal().maxCoeff());
   out.last_camera_exposure_ns = last_camera_exposure_ns_;
   return out;

@@ -16,6 +16,31 @@
 // `reinit_after_rejections` consecutive gated poses (the estimate has left the camera for good,
 // e.g. a wrong initialisation on a flipped pose) the pose is re-initialised from the camera,
 // biases kept.
+//
+// Outages and returns (issue 14): an outage may cost accuracy, never the track.
+//  - Fade: while the horizon's position sigma is beyond `fade_position_sigma_m` and the body is
+//    not at rest, the IMU alone no longer knows where the body is, and double integration would
+//    carry the estimate away by b t²/2. The velocity and the position then follow first-order
+//    Gauss–Markov models on top of the inertial propagation (the velocity alone while only its
+//    sigma is beyond `fade_velocity_sigma_threshold_m_s`): every `fade_period_s`
+//      v ← a_v v,             a_v = exp(−Δt/fade_velocity_time_s), P_vv += (1 − a_v²) σ_v²
+//      p ← c + a_p (p − c),   a_p = exp(−Δt/fade_position_time_s), P_pp += (1 − a_p²) σ_reach²
+//    (c the anchor: the running mean of the camera positions over ~`anchor_time_s`, where a hand
+//    works; rows and columns of P scaled with the state). The estimate fades from dead reckoning
+//    to "somewhere near where the hand was", its sigma to the hand's reach.
+//  - Bounds: a bias beyond `max_gyro_bias_rad_s` / `max_acc_bias_m_s2` or a velocity beyond
+//    `max_velocity_m_s` is no sensor and no hand: it ran away; it is reset (zero, its initial
+//    sigma, its correlations dropped).
+//  - Returns: a gated pose that agrees with the previous gated pose (their relative rotation is
+//    the IMU's between them, within χ²(3); the camera's own displacement possible for a hand) is
+//    a camera that is back, not a flip: after `return_consistent_poses` such poses (2 while the
+//    position is not valid: a state that uncertain has nothing to defend) the estimate is
+//    re-initialised from the camera, the biases kept with their sigmas widened to at least the
+//    initial ones, so that a bias that drifted during the outage is learnt again.
+//  - Numerics: the Joseph form for updates whose prior is far wider than the measurement
+//    (eskf.hpp, `joseph_form_ratio`).
+//  - FusedPose::position_valid while the position sigma is at most `position_valid_sigma_m`.
+// legacy_params() turns all of this off (the behaviour before issue 14, for the benchmark).
 #pragma once
 
 #include <vector>
@@ -105,7 +130,43 @@ class EskfFusion : public PoseFusion {
     // without rotation) is not stopped.
     bool still_updates = true;
     imu::RestDetector::Params still = still_params();
+
+    // Outages and returns (see the header comment).
+    // Position validity: FusedPose::position_valid while the position sigma is at most this
+    // (5 cm: beyond it a drawn cube would visibly sit elsewhere; ~2 s of dead reckoning).
+    double position_valid_sigma_m = 0.05;
+    // The Joseph-form covariance update for priors this many times wider than the measurement.
+    double joseph_form_ratio = 1e4;
+    // Fade: starts beyond this position sigma (~2.5 s of dead reckoning on BROAD: the IMU's
+    // velocity is still worth more than none for a second or two), when not at rest; applied
+    // every fade_period_s.
+    bool outage_fade = true;
+    double fade_position_sigma_m = 0.1;
+    double fade_period_s = 0.05;
+    // The velocity alone also fades while its sigma is beyond this (a position fixed by single
+    // frames after an outage, the velocity still unknown: held rather than integrated).
+    double fade_velocity_sigma_threshold_m_s = 0.2;
+    double fade_velocity_time_s = 1.0;    // a hand's motion reverses within a second or so
+    double fade_velocity_sigma_m_s = 0.5;  // a hand's typical speed
+    double fade_position_time_s = 5.0;    // the anchor takes over over seconds
+    double fade_reach_m = 0.3;            // how far from its working place a hand goes
+    double anchor_time_s = 10.0;          // 0: the anchor is the newest camera position
+    // A frame stands for at most this long in the anchor's time-weighted mean (after it may
+    // come an outage, where the hand was not seen).
+    double anchor_max_frame_weight_s = 0.1;
+    // Bounds: twice the MPU-9250's data-sheet tolerances (ZRO ±5°/s, zero-g ±80 mg); a hand
+    // moves a cube at a few m/s at most.
+    double max_gyro_bias_rad_s = 0.17;
+    double max_acc_bias_m_s2 = 1.6;
+    double max_velocity_m_s = 5.0;
+    // Returns: consistent gated poses that re-initialise (0: off); while the position is not
+    // valid, 2 of them.
+    int return_consistent_poses = 3;
   };
+
+  // The parameters with every part of "outages and returns" off: the fusion as it was before
+  // issue 14 (the accuracy benchmark's comparison).
+  static Params legacy_params();
 
   // The still detector's defaults (see Params::still).
   static imu::RestDetector::Params still_params();
@@ -151,6 +212,13 @@ class EskfFusion : public PoseFusion {
   Eigen::Vector3d rate_at_horizon() const;  // bias-corrected angular rate at the horizon
   PoseMeasurement measurement_of(const CameraPose& pose) const;
   void learn_camera_noise(const PoseResidual& prior);
+  double horizon_position_sigma_m() const;
+  void fade(double dt_s);           // the outage fade over dt_s at the horizon
+  void enforce_bounds();            // resets biases and velocity that ran away
+  void reset_block(int index, double sigma);  // a 3-vector's covariance: sigma², uncorrelated
+  void update_anchor(int64_t t_ns);
+  // A gated pose: whether the camera is back (re-initialise from it).
+  bool camera_is_back(const PoseMeasurement& z);
 
   FusionSetup setup_;
   Params params_;
@@ -167,6 +235,19 @@ class EskfFusion : public PoseFusion {
   EskfState now_;
   int64_t last_camera_exposure_ns_ = INT64_MIN;
   int consecutive_rejections_ = 0;
+  // The previous gated pose (returns): the camera's and the estimate's orientation of M then.
+  bool has_rejected_ = false;
+  int consistent_rejections_ = 0;
+  int64_t rejected_t_ns_ = 0;
+  Eigen::Quaterniond rejected_q_camera_ = Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond rejected_q_estimate_ = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d rejected_p_camera_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d rejected_rotation_cov_ = Eigen::Matrix3d::Zero();
+  // The fade's anchor (p_W_I) and its clock.
+  Eigen::Vector3d anchor_p_W_I_ = Eigen::Vector3d::Zero();
+  int64_t anchor_t_ns_ = INT64_MIN;
+  double fade_dt_s_ = 0.0;
+  bool resting_ = false;  // the rest or still detector holds at the horizon
   Matrix6d learnt_noise_ = Matrix6d::Zero();        // running mean of r rᵀ
   Matrix6d learnt_noise_spd_ = Matrix6d::Identity();  // its projection used as R
   int learnt_noise_count_ = 0;

@@ -140,6 +140,75 @@ FusionErrors fusion_errors(const std::vector<PoseCsvRow>& estimate, const std::v
   return errors;
 }
 
+OutageErrors outage_errors(const std::vector<PoseCsvRow>& estimate, const std::vector<bool>& valid,
+                           const std::vector<ReferenceRow>& reference,
+                           const std::vector<CameraCsvRow>& camera, double near_s, double gap_s,
+                           double settle_s) {
+  check_rows(estimate, valid, reference, "outage_errors");
+  if (!(near_s > 0.0) || !(gap_s > 0.0) || !(settle_s >= 0.0)) {
+    throw std::invalid_argument("outage_errors: near_s and gap_s must be > 0, settle_s >= 0");
+  }
+  constexpr double kSettleTolerance_s = 0.1;
+  std::vector<double> exposures;
+  exposures.reserve(camera.size());
+  for (const CameraCsvRow& frame : camera) {
+    if (std::isfinite(frame.t_s)) exposures.push_back(frame.t_s);
+  }
+  std::sort(exposures.begin(), exposures.end());
+
+  OutageErrors errors;
+  const auto usable = [&](size_t i) {
+    return reference[i].has_ref && valid[i] && finite_pose(estimate[i]);
+  };
+  const auto position_error_mm = [&](size_t i) {
+    return (estimate[i].p_W_M - reference[i].p_W_M).norm() * 1e3;
+  };
+  double sum_rot2 = 0.0, sum_pos2 = 0.0;
+  size_t rows_rot = 0, rows_usable = 0;
+  size_t newest = 0;  // exposures[0, newest) are at or before the row's time
+  for (size_t i = 0; i < estimate.size(); ++i) {
+    while (newest < exposures.size() && exposures[newest] <= reference[i].t_s) ++newest;
+    if (!usable(i)) continue;
+    const double pos_mm = position_error_mm(i);
+    ++rows_usable;
+    errors.max_position_error_mm = std::max(errors.max_position_error_mm, pos_mm);
+    if (!reference[i].scored) continue;
+    const double rot_deg = angle_between_rad(estimate[i].q_W_M, reference[i].q_W_M) * kRadToDeg;
+    sum_rot2 += rot_deg * rot_deg;
+    ++rows_rot;
+    if (newest > 0 && reference[i].t_s - exposures[newest - 1] <= near_s) {
+      sum_pos2 += pos_mm * pos_mm;
+      ++errors.rows_near_camera;
+    }
+  }
+  errors.orientation_rmse_deg = rows_rot > 0 ? std::sqrt(sum_rot2 / static_cast<double>(rows_rot))
+                                             : kNaN;
+  errors.position_rmse_near_camera_mm =
+      errors.rows_near_camera > 0
+          ? std::sqrt(sum_pos2 / static_cast<double>(errors.rows_near_camera))
+          : kNaN;
+  if (rows_usable == 0) errors.max_position_error_mm = kNaN;
+
+  for (size_t k = 0; k + 1 < exposures.size(); ++k) {
+    if (exposures[k + 1] - exposures[k] < gap_s) continue;
+    const double t = exposures[k + 1] + settle_s;
+    auto it = std::lower_bound(reference.begin(), reference.end(), t,
+                               [](const ReferenceRow& row, double time) { return row.t_s < time; });
+    for (; it != reference.end() && it->t_s <= t + kSettleTolerance_s; ++it) {
+      const auto i = static_cast<size_t>(it - reference.begin());
+      if (!usable(i)) continue;
+      errors.after_return_mm.push_back(position_error_mm(i));
+      break;
+    }
+  }
+  errors.median_after_return_mm = median(errors.after_return_mm);
+  errors.worst_after_return_mm =
+      errors.after_return_mm.empty()
+          ? kNaN
+          : *std::max_element(errors.after_return_mm.begin(), errors.after_return_mm.end());
+  return errors;
+}
+
 RestJitter rest_jitter(const std::vector<PoseCsvRow>& estimate, const std::vector<bool>& valid,
                        const std::vector<ReferenceRow>& reference, double window_s,
                        double still_mm) {

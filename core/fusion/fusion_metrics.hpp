@@ -48,6 +48,32 @@ FusionErrors fusion_errors(const std::vector<PoseCsvRow>& estimate, const std::v
                            const std::vector<ReferenceRow>& reference,
                            const std::vector<CameraCsvRow>& camera, double gap_s = 1.0);
 
+// Outages and returns (issue 14): how a fusion rides out a camera that is gone for seconds.
+//   orientation_rmse_deg          as fusion_errors (scored rows)
+//   position_rmse_near_camera_mm  |p_est − p_ref| RMS over the scored rows at most `near_s` after
+//                                 the newest camera exposure at or before them (the rows a
+//                                 camera could vouch for; a long outage is not scored here)
+//   max_position_error_mm         the largest |p_est − p_ref| over every row with a reference
+//                                 and a valid estimate (scored or not: a drift at rest counts)
+//   after_return_mm               for every gap of at least `gap_s` between consecutive
+//                                 exposures, the error `settle_s` after the exposure that ends it
+//                                 (the nearest row at or after that time with a reference and a
+//                                 valid estimate, within 0.1 s of it), and its median and maximum
+// NaN where there is no row (no return). Same input rules as fusion_errors.
+struct OutageErrors {
+  double orientation_rmse_deg = 0.0;
+  double position_rmse_near_camera_mm = 0.0;
+  size_t rows_near_camera = 0;
+  double max_position_error_mm = 0.0;
+  std::vector<double> after_return_mm;
+  double median_after_return_mm = 0.0;
+  double worst_after_return_mm = 0.0;
+};
+OutageErrors outage_errors(const std::vector<PoseCsvRow>& estimate, const std::vector<bool>& valid,
+                           const std::vector<ReferenceRow>& reference,
+                           const std::vector<CameraCsvRow>& camera, double near_s = 1.0,
+                           double gap_s = 1.0, double settle_s = 0.5);
+
 // Jitter at rest: the RMS, over windows of `window_s` where the reference moves less than
 // `still_mm`, of the estimate's deviation from its own window mean (position, mm) — the
 // high-frequency noise a user sees on a cube lying still. NaN if there is no such window.

@@ -52,6 +52,10 @@ struct FusedPose {
   // Covariance summary: 1-sigma position (m, largest axis) and orientation (rad, largest axis).
   double position_sigma_m = 0.0;
   double orientation_sigma_rad = 0.0;
+  // The position is worth showing: valid, and (ESKF) its sigma within the mode's limit
+  // (EskfFusion::Params::position_valid_sigma_m). False through a long outage, while the
+  // estimate has faded to "near where the hand was"; the orientation stays usable.
+  bool position_valid = false;
   // Host time of the last camera pose the estimate used (its exposure time); INT64_MIN if none.
   int64_t last_camera_exposure_ns = INT64_MIN;
 };
@@ -70,6 +74,8 @@ struct FusionStats {
                                          // position was re-anchored to the camera (shocks)
   uint64_t reinitialisations = 0;        // restarted from the camera (initialisation included)
   uint64_t knocks = 0;                   // IMU samples taken for knocks (ESKF, eskf_fusion.hpp)
+  uint64_t camera_returns = 0;           // re-initialised from consistent gated poses (ESKF)
+  uint64_t bound_resets = 0;             // a bias or the velocity ran away and was reset (ESKF)
   uint64_t clock_jumps = 0;              // IMU gaps above the limit: state restarted
 };
 

@@ -262,6 +262,7 @@ FusedPose SeedFusion::pose() const {
   const Eigen::Vector3d r_W = q_W_I_now * p_I_M_;  // I's origin to M's, in W
   const Eigen::Vector3d w_I = last_gyr_rad_s_ - mahony_.gyro_bias_rad_s();
   out.valid = true;
+  out.position_valid = true;  // the seed's method has no limit: the tracker's recency rule
   out.q_W_M = (q_W_I_now * q_I_M_).normalized();
   out.p_W_M = s.p_W + r_W;
   out.v_W_M = s.v_W + (q_W_I_now * w_I).cross(r_W);  // rigid body: v_M = v_I + ω × r
