@@ -51,12 +51,14 @@ struct FuseOptions {
 
 Json::Value stats_json(const fusion::OfflineFusionResult& result, const std::string& mode) {
   const fusion::FusionStats& s = result.stats;
-  size_t valid_rows = 0;
+  size_t valid_rows = 0, position_valid_rows = 0;
   for (const bool v : result.valid) valid_rows += v ? 1 : 0;
+  for (const bool v : result.position_valid) position_valid_rows += v ? 1 : 0;
   Json::Value root(Json::objectValue);
   root["mode"] = mode;
   root["rows"] = static_cast<Json::UInt64>(result.poses.size());
   root["valid_rows"] = static_cast<Json::UInt64>(valid_rows);
+  root["position_valid_rows"] = static_cast<Json::UInt64>(position_valid_rows);
   root["camera_not_delivered"] = static_cast<Json::UInt64>(result.camera_not_delivered);
   root["imu_samples"] = static_cast<Json::UInt64>(s.imu_samples);
   root["imu_rejected"] = static_cast<Json::UInt64>(s.imu_rejected);
@@ -68,6 +70,8 @@ Json::Value stats_json(const fusion::OfflineFusionResult& result, const std::str
   root["camera_rejected_gate"] = static_cast<Json::UInt64>(s.camera_rejected_gate);
   root["camera_position_resets"] = static_cast<Json::UInt64>(s.camera_position_resets);
   root["reinitialisations"] = static_cast<Json::UInt64>(s.reinitialisations);
+  root["camera_returns"] = static_cast<Json::UInt64>(s.camera_returns);
+  root["bound_resets"] = static_cast<Json::UInt64>(s.bound_resets);
   root["clock_jumps"] = static_cast<Json::UInt64>(s.clock_jumps);
   return root;
 }

@@ -69,6 +69,8 @@ Json::Value stats_json(const tracker::ReplayResult& r, const std::string& mode) 
   fusion["camera_rejected_gate"] = static_cast<Json::UInt64>(f.camera_rejected_gate);
   fusion["camera_position_resets"] = static_cast<Json::UInt64>(f.camera_position_resets);
   fusion["reinitialisations"] = static_cast<Json::UInt64>(f.reinitialisations);
+  fusion["camera_returns"] = static_cast<Json::UInt64>(f.camera_returns);
+  fusion["bound_resets"] = static_cast<Json::UInt64>(f.bound_resets);
   fusion["knocks"] = static_cast<Json::UInt64>(f.knocks);
   fusion["clock_jumps"] = static_cast<Json::UInt64>(f.clock_jumps);
   root["fusion"] = fusion;

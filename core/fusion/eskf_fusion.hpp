@@ -133,11 +133,12 @@ class EskfFusion : public PoseFusion {
 
     // Outages and returns (see the header comment).
     // Position validity: FusedPose::position_valid while the position sigma is at most this
-    // (5 cm: beyond it a drawn cube would visibly sit elsewhere; ~2 s of dead reckoning).
-    double position_valid_sigma_m = 0.05;
+    // (10 cm, where the fade below starts: ~2 s of dead reckoning; beyond it the IMU no longer
+    // knows where the body is, and a drawn cube would sit visibly elsewhere).
+    double position_valid_sigma_m = 0.1;
     // The Joseph-form covariance update for priors this many times wider than the measurement.
     double joseph_form_ratio = 1e4;
-    // Fade: starts beyond this position sigma (~2.5 s of dead reckoning on BROAD: the IMU's
+    // Fade: starts beyond this position sigma (~2 s of dead reckoning on BROAD: the IMU's
     // velocity is still worth more than none for a second or two), when not at rest; applied
     // every fade_period_s.
     bool outage_fade = true;

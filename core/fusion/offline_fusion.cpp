@@ -50,12 +50,14 @@ OfflineFusionResult run_offline_fusion(PoseFusion& fusion, const std::vector<imu
   OfflineFusionResult result;
   result.poses.reserve(imu.size());
   result.valid.reserve(imu.size());
+  result.position_valid.reserve(imu.size());
   size_t next = 0;  // into `order`
   size_t delivered = 0;
   for (const imu::ImuCsvRow& row : imu) {
     if (!finite_time(row.t_s)) {
       result.poses.push_back(nan_row(row.t_s));
       result.valid.push_back(false);
+      result.position_valid.push_back(false);
       continue;
     }
     const ImuSample sample = to_imu_sample(row);
@@ -81,6 +83,7 @@ OfflineFusionResult run_offline_fusion(PoseFusion& fusion, const std::vector<imu
       result.poses.push_back(nan_row(row.t_s));
     }
     result.valid.push_back(pose.valid);
+    result.position_valid.push_back(pose.valid && pose.position_valid);
   }
   result.stats = fusion.stats();
   result.camera_not_delivered = camera.size() - delivered;

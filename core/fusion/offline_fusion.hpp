@@ -14,6 +14,7 @@ namespace cubexr::fusion {
 struct OfflineFusionResult {
   std::vector<PoseCsvRow> poses;  // one per IMU row; before the fusion is valid: NaN pose
   std::vector<bool> valid;        // per row
+  std::vector<bool> position_valid;  // per row: FusedPose::position_valid (the error bound)
   FusionStats stats;
   // Camera rows never given to the fusion: a non-finite t_s or arrival_s, or an arrival after the
   // last IMU row.

@@ -10,7 +10,8 @@
 //                                 start (TrackerCore::snapshot: W turned so that the first
 //                                 attitude has no turn about z; heading_from_camera false).
 //   position_valid                from the first camera fix on, until inertial-only has lasted
-//                                 the configured limit (2 s).
+//                                 the configured limit (2 s) or the fusion's error bound passes
+//                                 its limit (FusedPose::position_valid), whichever is first.
 //   position_tracked              only with a recent camera pose (state tracking).
 //   lost                          every flag false.
 #pragma once
@@ -26,7 +27,8 @@
 namespace cubexr::tracker {
 
 enum class TrackingState : uint8_t {
-  kSearching,     // no camera fix yet, or inertial-only for longer than the limit
+  kSearching,     // no camera fix yet, inertial-only for longer than the limit, or the
+                  // fusion withdrew position_valid
   kTracking,      // a camera pose within the tracking timeout
   kInertialOnly,  // occluded: the position is dead-reckoned from the IMU
   kLost,          // the device is gone (link lost) or the tracker is stopped

@@ -25,8 +25,11 @@
 //                  position is invalid; the orientation comes from the fusion once it has been
 //                  initialised (gravity + W's heading), from the attitude filter before
 //                  (heading arbitrary, or W's when an earlier fusion estimate gave the offset)
-//   tracking       the fusion used a camera pose at most tracking_timeout_s ago
-//   inertial_only  older than that: position valid, not tracked (occluded)
+//   tracking       the fusion used a camera pose at most tracking_timeout_s ago, and its
+//                  position is valid (FusedPose::position_valid: the error bound within the
+//                  fusion's limit)
+//   inertial_only  older than that: position valid, not tracked (occluded); searching as soon as
+//                  the fusion withdraws position_valid
 //   lost           the link is lost, stopped, terminated or rejected (the DeviceClient the
 //                  tracker creates declares a streaming device lost device_lost_after_s, 200 ms,
 //                  after its last datagram): every flag false

@@ -282,7 +282,10 @@ PoseSnapshot TrackerCore::snapshot(protocol::LinkState link) {
     s.orientation_sigma_rad = fused.orientation_sigma_rad;
     s.last_camera_exposure_ns = fused.last_camera_exposure_ns;
     s.heading_from_camera = true;
-    if (fused.last_camera_exposure_ns != INT64_MIN) {
+    // Position tracked/valid: a recent camera fix, and the fusion's own error bound within its
+    // limit (FusedPose::position_valid: a long outage, or a state that ran away and waits for
+    // the camera's return, has no position worth showing however recent the last fix).
+    if (fused.last_camera_exposure_ns != INT64_MIN && fused.position_valid) {
       const double age_s = static_cast<double>(fused.t_ns - fused.last_camera_exposure_ns) * 1e-9;
       if (age_s <= params_.tracking_timeout_s) {
         state = TrackingState::kTracking;
