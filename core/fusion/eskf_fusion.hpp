@@ -156,10 +156,10 @@ class EskfFusion : public PoseFusion {
     // come an outage, where the hand was not seen).
     double anchor_max_frame_weight_s = 0.1;
     // Bounds: twice the MPU-9250's data-sheet tolerances (ZRO ±5°/s, zero-g ±80 mg); a hand
-    // moves a cube at a few m/s at most.
+    // shaking a body fast reaches 5 m/s (BROAD's fast translation), none 8.
     double max_gyro_bias_rad_s = 0.17;
     double max_acc_bias_m_s2 = 1.6;
-    double max_velocity_m_s = 5.0;
+    double max_velocity_m_s = 8.0;
     // Returns: consistent gated poses that re-initialise (0: off); while the position is not
     // valid, 2 of them.
     int return_consistent_poses = 3;

@@ -150,10 +150,13 @@ TEST(EskfOutage, TheGateDoesNotLockOutAReturningCameraAfterTheStateRanAway) {
 }
 
 // A velocity that ran away (beyond any hand) is reset, not integrated on: 3 m/s² of offset for
-// 6 s would reach 18 m/s.
+// 6 s would reach 18 m/s. (The fade alone would hold it near 3 m/s × its 1 s: off here, so the
+// bound is what is tested.)
 TEST(EskfOutage, AVelocityBeyondItsBoundIsReset) {
   const Scenario sc = outage(12.0, 6.0, 12.0);
-  EskfFusion eskf(known_setup());
+  EskfFusion::Params params;
+  params.outage_fade = false;
+  EskfFusion eskf(known_setup(), params);
   OffsetInjector f(eskf, 6.0, 12.0, Eigen::Vector3d(3.0, 0.0, 0.0), Eigen::Vector3d::Zero());
   double max_speed = 0.0;
   run_scenario(f, sc, [&](const Step&) {
