@@ -144,7 +144,8 @@ void print_row(const std::string& label, const std::string& mode, const Score& s
               s.rot_deg, s.pos_mm, s.after_05_mm, s.after_1_mm, s.jitter_mm);
 }
 
-void broad(const std::string& dir, int seeds) {
+// The trials (CSV files) in a BROAD folder, sorted; none when it is absent.
+std::vector<std::filesystem::path> broad_trials(const std::string& dir) {
   std::vector<std::filesystem::path> files;
   if (std::filesystem::is_directory(dir)) {
     for (const auto& e : std::filesystem::directory_iterator(dir)) {
@@ -152,6 +153,11 @@ void broad(const std::string& dir, int seeds) {
     }
   }
   std::sort(files.begin(), files.end());
+  return files;
+}
+
+void broad(const std::string& dir, int seeds) {
+  const std::vector<std::filesystem::path> files = broad_trials(dir);
   if (files.empty()) {
     std::printf("BROAD: no trials in %s (skipped)\n\n", dir.c_str());
     return;
@@ -208,13 +214,7 @@ struct OutageScore {
 };
 
 void broad_motion_camera(const std::string& dir, int seeds) {
-  std::vector<std::filesystem::path> files;
-  if (std::filesystem::is_directory(dir)) {
-    for (const auto& e : std::filesystem::directory_iterator(dir)) {
-      if (e.path().extension() == ".csv") files.push_back(e.path());
-    }
-  }
-  std::sort(files.begin(), files.end());
+  const std::vector<std::filesystem::path> files = broad_trials(dir);
   if (files.empty()) return;
   fusion::CameraStreamParams cam;
   cam.exposure_s = 0.010;

@@ -18,6 +18,7 @@
 namespace cubexr::fusion {
 namespace {
 
+using test::known_setup;
 using test::rotation_error_rad;
 using test::run_scenario;
 using test::Scenario;
@@ -25,12 +26,6 @@ using test::Step;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-FusionSetup known_setup() {
-  FusionSetup setup;
-  setup.T_I_M = test::test_T_I_M();
-  setup.lever_arm_known = true;
-  return setup;
-}
 
 // The realistic sensors of eskf_test.cpp, the camera gone over [from_s, to_s).
 Scenario outage(double duration_s, double from_s, double to_s) {
@@ -48,31 +43,26 @@ Scenario outage(double duration_s, double from_s, double to_s) {
   return sc;
 }
 
-// Passes everything to the ESKF, adding constant offsets to the IMU over [from_s, to_s): a bias
-// that changes while the camera cannot see it (a temperature step, a knock that shifted it).
-class OffsetInjector final : public PoseFusion {
+// Adds constant offsets to the IMU over [from_s, to_s): a bias that changes while the camera
+// cannot see it (a temperature step, a knock that shifted it).
+class OffsetInjector final : public test::ImuTamperer {
  public:
   OffsetInjector(EskfFusion& inner, double from_s, double to_s, const Eigen::Vector3d& acc,
                  const Eigen::Vector3d& gyr)
-      : inner_(inner), from_ns_(seconds_to_ns(from_s)), to_ns_(seconds_to_ns(to_s)), acc_(acc),
-        gyr_(gyr) {}
-  std::string_view name() const override { return "offset"; }
-  bool add_imu(const ImuSample& s) override {
+      : ImuTamperer(inner), from_ns_(seconds_to_ns(from_s)), to_ns_(seconds_to_ns(to_s)),
+        acc_(acc), gyr_(gyr) {}
+
+ protected:
+  ImuSample tamper(const ImuSample& s) const override {
     ImuSample k = s;
     if (s.t_ns >= from_ns_ && s.t_ns < to_ns_) {
       k.acc_m_s2 += acc_;
       k.gyr_rad_s += gyr_;
     }
-    return inner_.add_imu(k);
+    return k;
   }
-  bool add_camera(const CameraPose& c) override { return inner_.add_camera(c); }
-  FusedPose pose() const override { return inner_.pose(); }
-  FusedPose predict(int64_t t) const override { return inner_.predict(t); }
-  FusionStats stats() const override { return inner_.stats(); }
-  void reset() override { inner_.reset(); }
 
  private:
-  EskfFusion& inner_;
   int64_t from_ns_, to_ns_;
   Eigen::Vector3d acc_, gyr_;
 };

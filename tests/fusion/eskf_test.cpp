@@ -15,6 +15,7 @@
 namespace cubexr::fusion {
 namespace {
 
+using test::known_setup;
 using test::rotation_error_rad;
 using test::run_scenario;
 using test::Scenario;
@@ -48,12 +49,6 @@ Errors run_and_score(PoseFusion& f, const Scenario& sc, double from_s, double to
   return e;
 }
 
-FusionSetup known_setup() {
-  FusionSetup setup;
-  setup.T_I_M = test::test_T_I_M();
-  setup.lever_arm_known = true;
-  return setup;
-}
 
 Scenario realistic() {
   Scenario sc;
@@ -255,27 +250,22 @@ TEST(EskfFusion, StaysStillThroughAnOcclusionAtRest) {
   EXPECT_LT(worst, 0.005);
 }
 
-// Passes everything to the ESKF, adding a knock (a ±`peak` spike over three samples, as a tap
-// on the table reads) to the accelerometer at `at_s`.
-class KnockInjector final : public PoseFusion {
+// Adds a knock (a ±`peak` spike over three samples, as a tap on the table reads) to the
+// accelerometer at `at_s`.
+class KnockInjector final : public test::ImuTamperer {
  public:
   KnockInjector(EskfFusion& inner, double at_s, double peak_m_s2)
-      : inner_(inner), at_ns_(seconds_to_ns(at_s)), peak_(peak_m_s2) {}
-  std::string_view name() const override { return "knock"; }
-  bool add_imu(const ImuSample& s) override {
+      : ImuTamperer(inner), at_ns_(seconds_to_ns(at_s)), peak_(peak_m_s2) {}
+
+ protected:
+  ImuSample tamper(const ImuSample& s) const override {
     ImuSample k = s;
     const int64_t d = s.t_ns - at_ns_;
     if (d >= 0 && d < 3'000'000) k.acc_m_s2.z() += d < 2'000'000 ? peak_ : -peak_;
-    return inner_.add_imu(k);
+    return k;
   }
-  bool add_camera(const CameraPose& c) override { return inner_.add_camera(c); }
-  FusedPose pose() const override { return inner_.pose(); }
-  FusedPose predict(int64_t t) const override { return inner_.predict(t); }
-  FusionStats stats() const override { return inner_.stats(); }
-  void reset() override { inner_.reset(); }
 
  private:
-  EskfFusion& inner_;
   int64_t at_ns_;
   double peak_;
 };

@@ -64,6 +64,14 @@ inline Eigen::Isometry3d test_T_I_M() {
   return T;
 }
 
+// The fusion setup for test_T_I_M(), lever arm known.
+inline FusionSetup known_setup() {
+  FusionSetup setup;
+  setup.T_I_M = test_T_I_M();
+  setup.lever_arm_known = true;
+  return setup;
+}
+
 struct Scenario {
   double duration_s = 5.0;
   bool still = false;
@@ -160,6 +168,26 @@ inline void run_scenario(PoseFusion& fusion, const Scenario& sc,
     on_step(step);
   }
 }
+
+// Passes everything to an inner fusion, the IMU samples through `tamper` first: a knock, a
+// bias that changes in the dark.
+class ImuTamperer : public PoseFusion {
+ public:
+  explicit ImuTamperer(PoseFusion& inner) : inner_(inner) {}
+  std::string_view name() const override { return "tampered"; }
+  bool add_imu(const ImuSample& s) override { return inner_.add_imu(tamper(s)); }
+  bool add_camera(const CameraPose& c) override { return inner_.add_camera(c); }
+  FusedPose pose() const override { return inner_.pose(); }
+  FusedPose predict(int64_t t) const override { return inner_.predict(t); }
+  FusionStats stats() const override { return inner_.stats(); }
+  void reset() override { inner_.reset(); }
+
+ protected:
+  virtual ImuSample tamper(const ImuSample& s) const = 0;
+
+ private:
+  PoseFusion& inner_;
+};
 
 inline double rotation_error_rad(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return Eigen::AngleAxisd((a.conjugate() * b).normalized()).angle();
