@@ -148,8 +148,11 @@ class EskfFusion : public PoseFusion {
     // frames after an outage, the velocity still unknown: held rather than integrated).
     double fade_velocity_sigma_threshold_m_s = 0.2;
     double fade_velocity_time_s = 1.0;    // a hand's motion reverses within a second or so
-    double fade_velocity_sigma_m_s = 0.5;  // a hand's typical speed
-    double fade_position_time_s = 5.0;    // the anchor takes over over seconds
+    double fade_velocity_sigma_m_s = 0.3;  // a hand's typical speed
+    // The anchor takes over within a second or two: once the velocity is unknown, where the
+    // hand works says more than where the integration went (1 s: the largest error on BROAD
+    // 1.34 → 0.90 m against 5 s).
+    double fade_position_time_s = 1.0;
     double fade_reach_m = 0.3;            // how far from its working place a hand goes
     double anchor_time_s = 10.0;          // 0: the anchor is the newest camera position
     // A frame stands for at most this long in the anchor's time-weighted mean (after it may
