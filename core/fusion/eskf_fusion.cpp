@@ -72,6 +72,9 @@ EskfFusion::EskfFusion(const FusionSetup& setup, const Params& params)
         "eskf: fade_velocity_time_s and fade_position_time_s must be > 0 with outage_fade");
   }
   if (!(params_.anchor_time_s >= 0.0)) throw std::invalid_argument("eskf: anchor_time_s < 0");
+  if (params_.return_consistent_poses > 0 && params_.return_consistent_poses_lost < 1) {
+    throw std::invalid_argument("eskf: return_consistent_poses_lost must be >= 1");
+  }
   ring_.resize(static_cast<size_t>(params_.history_capacity));
 }
 
@@ -602,7 +605,8 @@ bool EskfFusion::camera_is_back(const PoseMeasurement& z) {
     const double d2 = ldlt.info() == Eigen::Success ? r.dot(ldlt.solve(r)) : INFINITY;
     const double dt_s = ns_to_seconds(horizon_.t_ns - rejected_t_ns_);
     const double position_noise_m =
-        3.0 * std::sqrt(2.0 * z.covariance.bottomRightCorner<3, 3>().diagonal().maxCoeff());
+        params_.return_position_sigmas *
+        std::sqrt(2.0 * z.covariance.bottomRightCorner<3, 3>().diagonal().maxCoeff());
     const double reach_m =
         (dt_s > 0.0 ? params_.max_velocity_m_s * dt_s : 0.0) + position_noise_m;
     consistent = std::isfinite(d2) && d2 <= params_.rotation_gate_chi2 &&
@@ -615,9 +619,8 @@ bool EskfFusion::camera_is_back(const PoseMeasurement& z) {
   rejected_q_estimate_ = q_estimate;
   rejected_p_camera_ = z.p_W_M;
   rejected_rotation_cov_ = rotation_cov;
-  // A state this uncertain has nothing to defend against a flip: two agreeing poses suffice.
   const int needed = horizon_position_sigma_m() > params_.position_valid_sigma_m
-                         ? std::min(2, params_.return_consistent_poses)
+                         ? params_.return_consistent_poses_lost
                          : params_.return_consistent_poses;
   return consistent_rejections_ >= needed;
 }

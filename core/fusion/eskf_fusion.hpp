@@ -33,8 +33,8 @@
 //    sigma, its correlations dropped).
 //  - Returns: a gated pose that agrees with the previous gated pose (their relative rotation is
 //    the IMU's between them, within χ²(3); the camera's own displacement possible for a hand) is
-//    a camera that is back, not a flip: after `return_consistent_poses` such poses (2 while the
-//    position is not valid: a state that uncertain has nothing to defend) the estimate is
+//    a camera that is back, not a flip: after `return_consistent_poses` such poses
+//    (`return_consistent_poses_lost` while the position is not valid) the estimate is
 //    re-initialised from the camera, the biases kept with their sigmas widened to at least the
 //    initial ones, so that a bias that drifted during the outage is learnt again.
 //  - Numerics: the Joseph form for updates whose prior is far wider than the measurement
@@ -163,9 +163,14 @@ class EskfFusion : public PoseFusion {
     double max_gyro_bias_rad_s = 0.17;
     double max_acc_bias_m_s2 = 1.6;
     double max_velocity_m_s = 8.0;
-    // Returns: consistent gated poses that re-initialise (0: off); while the position is not
-    // valid, 2 of them.
+    // Returns: consistent gated poses that re-initialise (0: off), and as many while the
+    // position is not valid (a state that uncertain has nothing to defend against a flip).
     int return_consistent_poses = 3;
+    int return_consistent_poses_lost = 2;
+    // Two gated poses agree in position when the camera moved at most max_velocity_m_s times
+    // the time between them plus this many sigmas of the camera's position noise (of the
+    // difference).
+    double return_position_sigmas = 3.0;
   };
 
   // The parameters with every part of "outages and returns" off: the fusion as it was before
