@@ -203,6 +203,48 @@ TEST(FusionMetricsTest, RejectsMismatchedRows) {
   EXPECT_NO_THROW(fusion_errors(rounded, std::vector<bool>(10, true), ref, {}));
 }
 
+// Outage figures: an estimate 2 mm off while the camera sees, 100 mm off in a 3 s gap, 7 mm
+// off for the first second after the return: what each figure takes in.
+TEST(FusionMetricsTest, OutageErrorsNearCameraMaxAndReturns) {
+  const auto ref = moving_reference(1000);  // 0 .. 9.99 s
+  auto est = copy_of(ref);
+  const auto camera = frames(9.99, {{2.0, 5.0}});  // last frame before the gap at 1.9667 s
+  const double gap_last = 59.0 / 30.0, gap_end = 5.0;
+  for (size_t i = 0; i < est.size(); ++i) {
+    const double t = ref[i].t_s;
+    double off_m = 0.002;
+    if (t > gap_last && t < gap_end) off_m = 0.100;
+    if (t >= gap_end && t < gap_end + 1.0) off_m = 0.007;
+    est[i].p_W_M += Eigen::Vector3d(0.0, 0.0, off_m);
+  }
+  const std::vector<bool> valid(est.size(), true);
+  const OutageErrors e = outage_errors(est, valid, ref, camera);
+  // Near a camera frame: every row but those more than 1 s into the gap (2.97 .. 5 s).
+  size_t near = 0;
+  double sum2 = 0.0;
+  for (size_t i = 0; i < est.size(); ++i) {
+    const double t = ref[i].t_s;
+    if (t > gap_last + 1.0 && t < gap_end) continue;
+    const double mm = (est[i].p_W_M - ref[i].p_W_M).norm() * 1e3;
+    sum2 += mm * mm;
+    ++near;
+  }
+  EXPECT_EQ(e.rows_near_camera, near);
+  EXPECT_NEAR(e.position_rmse_near_camera_mm, std::sqrt(sum2 / static_cast<double>(near)), 1e-9);
+  EXPECT_NEAR(e.max_position_error_mm, 100.0, 1e-9);
+  EXPECT_NEAR(e.orientation_rmse_deg, 0.0, 1e-9);
+  // One gap of ≥ 1 s: 0.5 s after its return the estimate is 7 mm off.
+  ASSERT_EQ(e.after_return_mm.size(), 1u);
+  EXPECT_NEAR(e.after_return_mm[0], 7.0, 1e-9);
+  EXPECT_NEAR(e.median_after_return_mm, 7.0, 1e-9);
+  EXPECT_NEAR(e.worst_after_return_mm, 7.0, 1e-9);
+  // No gap that long: no return, NaN.
+  const OutageErrors none = outage_errors(est, valid, ref, camera, 1.0, 4.0);
+  EXPECT_TRUE(none.after_return_mm.empty());
+  EXPECT_TRUE(std::isnan(none.median_after_return_mm));
+  EXPECT_THROW(outage_errors(est, valid, ref, camera, 0.0), std::invalid_argument);
+}
+
 TEST(FusionMetricsTest, RestJitterOfKnownNoise) {
   // 10 s still, then 10 s moving; the estimate alternates ±1 mm in x and ±0.5 deg about z. Rows
   // at 128 Hz (exact binary times) so that every 0.5 s window holds the same even count.
