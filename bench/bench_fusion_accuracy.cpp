@@ -192,24 +192,29 @@ void broad(const std::string& dir, int seeds) {
 
 // BROAD with a camera that loses the frames its exposure smears (issue 14): every trial, seeds
 // 1..N, per trial the figures of an outage-prone camera (fusion_metrics.hpp: OutageErrors).
+double median_of(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+double max_of(const std::vector<double>& v) {
+  return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end());
+}
+
 struct OutageScore {
-  double rot_deg = 0, pos_near_mm = 0, max_mm = 0, worst_return_mm = 0;
-  std::vector<double> returns_mm;
+  double rot_deg = 0, pos_near_mm = 0, max_mm = 0;
+  std::vector<double> returns_mm, sustained_mm;
   int n = 0;
   void add(const fusion::OutageErrors& e) {
     rot_deg += e.orientation_rmse_deg;
     pos_near_mm += e.position_rmse_near_camera_mm;
     max_mm = std::max(max_mm, e.max_position_error_mm);
-    if (!e.after_return_mm.empty()) worst_return_mm = std::max(worst_return_mm, e.worst_after_return_mm);
     returns_mm.insert(returns_mm.end(), e.after_return_mm.begin(), e.after_return_mm.end());
+    sustained_mm.insert(sustained_mm.end(), e.after_sustained_return_mm.begin(),
+                        e.after_sustained_return_mm.end());
     ++n;
-  }
-  double median_return_mm() const {
-    if (returns_mm.empty()) return std::nan("");
-    std::vector<double> v = returns_mm;
-    std::sort(v.begin(), v.end());
-    const size_t m = v.size() / 2;
-    return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
   }
 };
 
@@ -224,13 +229,13 @@ void broad_motion_camera(const std::string& dir, int seeds) {
               cam.exposure_s * 1e3, cam.max_smear_px, seeds);
   std::printf("| trial | frames kept %% | longest gap s | mode | orientation RMSE ° | position RMSE "
               "≤ 1 s from a frame mm | max position error mm | 0.5 s after a return: median mm "
-              "| worst mm |\n");
-  std::printf("| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: |\n");
+              "| worst mm | returns the camera stays for: median mm | worst mm |\n");
+  std::printf("| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
   fusion::FusionSetup setup;
   setup.lever_arm_known = false;
   struct Summary {
-    double rot = 0, pos = 0, worst_rot = 0, worst_pos = 0, max_mm = 0, worst_return = 0;
-    std::vector<double> returns;
+    double rot = 0, pos = 0, worst_rot = 0, worst_pos = 0, max_mm = 0;
+    std::vector<double> returns, sustained;
     int trials = 0;
   };
   std::map<std::string, Summary> summary;
@@ -259,31 +264,33 @@ void broad_motion_camera(const std::string& dir, int seeds) {
     for (const auto& mode : outage_modes()) {
       const OutageScore& s = per_trial[mode];
       const double rot = s.rot_deg / s.n, pos = s.pos_near_mm / s.n;
-      std::printf("| %s | %.0f | %.1f | %s | %.3f | %.2f | %.0f | %.1f | %.1f |\n", trial.c_str(),
-                  100.0 * kept / seeds, longest_gap, mode.c_str(), rot, pos, s.max_mm,
-                  s.median_return_mm(), s.worst_return_mm);
+      std::printf("| %s | %.0f | %.1f | %s | %.3f | %.2f | %.0f | %.1f | %.1f | %.1f | %.1f |\n",
+                  trial.c_str(), 100.0 * kept / seeds, longest_gap, mode.c_str(), rot, pos,
+                  s.max_mm, median_of(s.returns_mm), max_of(s.returns_mm),
+                  median_of(s.sustained_mm), max_of(s.sustained_mm));
       Summary& m = summary[mode];
       m.rot += rot;
       m.pos += pos;
       m.worst_rot = std::max(m.worst_rot, rot);
       m.worst_pos = std::max(m.worst_pos, pos);
       m.max_mm = std::max(m.max_mm, s.max_mm);
-      m.worst_return = std::max(m.worst_return, s.worst_return_mm);
       m.returns.insert(m.returns.end(), s.returns_mm.begin(), s.returns_mm.end());
+      m.sustained.insert(m.sustained.end(), s.sustained_mm.begin(), s.sustained_mm.end());
       ++m.trials;
     }
   }
   for (const auto& mode : outage_modes()) {
     const Summary& m = summary.at(mode);
-    OutageScore pooled;
-    pooled.returns_mm = m.returns;
-    std::printf("| **mean** (worst trial) | | | %s | %.3f (%.3f) | %.2f (%.2f) | %.0f | %.1f | %.1f |\n",
-                mode.c_str(), m.rot / m.trials, m.worst_rot, m.pos / m.trials, m.worst_pos, m.max_mm,
-                pooled.median_return_mm(), m.worst_return);
+    std::printf(
+        "| **mean** (worst trial) | | | %s | %.3f (%.3f) | %.2f (%.2f) | %.0f | %.1f | %.1f | %.1f "
+        "| %.1f |\n",
+        mode.c_str(), m.rot / m.trials, m.worst_rot, m.pos / m.trials, m.worst_pos, m.max_mm,
+        median_of(m.returns), max_of(m.returns), median_of(m.sustained), max_of(m.sustained));
   }
   std::printf("\nTargets (ESKF, issue 14): orientation ≤ 0.6° mean and ≤ 1° every trial; position "
               "≤ 20 mm mean and ≤ 50 mm every trial; never > 1000 mm from the truth; 0.5 s after "
-              "a return from a gap ≥ 1 s ≤ 5 mm median and ≤ 20 mm worst.\n\n");
+              "a return from a gap ≥ 1 s ≤ 5 mm median and ≤ 20 mm worst. Returns the camera "
+              "stays for: no gap > 0.2 s among its frames over those 0.5 s.\n\n");
 }
 
 // A hand motion after 10 s at rest, sensed by a calibrated cube's MPU-9250 at 1 kHz.

@@ -143,10 +143,11 @@ FusionErrors fusion_errors(const std::vector<PoseCsvRow>& estimate, const std::v
 OutageErrors outage_errors(const std::vector<PoseCsvRow>& estimate, const std::vector<bool>& valid,
                            const std::vector<ReferenceRow>& reference,
                            const std::vector<CameraCsvRow>& camera, double near_s, double gap_s,
-                           double settle_s) {
+                           double settle_s, double stay_gap_s) {
   check_rows(estimate, valid, reference, "outage_errors");
-  if (!(near_s > 0.0) || !(gap_s > 0.0) || !(settle_s >= 0.0)) {
-    throw std::invalid_argument("outage_errors: near_s and gap_s must be > 0, settle_s >= 0");
+  if (!(near_s > 0.0) || !(gap_s > 0.0) || !(settle_s >= 0.0) || !(stay_gap_s > 0.0)) {
+    throw std::invalid_argument(
+        "outage_errors: near_s, gap_s and stay_gap_s must be > 0, settle_s >= 0");
   }
   constexpr double kSettleTolerance_s = 0.1;
   std::vector<double> exposures;
@@ -194,18 +195,26 @@ OutageErrors outage_errors(const std::vector<PoseCsvRow>& estimate, const std::v
     const double t = exposures[k + 1] + settle_s;
     auto it = std::lower_bound(reference.begin(), reference.end(), t,
                                [](const ReferenceRow& row, double time) { return row.t_s < time; });
+    // The camera stays: frames no more than stay_gap_s apart up to t (and one after it).
+    bool stays = true;
+    for (size_t j = k + 1; j + 1 < exposures.size() && exposures[j] < t && stays; ++j) {
+      stays = exposures[j + 1] - exposures[j] <= stay_gap_s;
+    }
     for (; it != reference.end() && it->t_s <= t + kSettleTolerance_s; ++it) {
       const auto i = static_cast<size_t>(it - reference.begin());
       if (!usable(i)) continue;
       errors.after_return_mm.push_back(position_error_mm(i));
+      if (stays) errors.after_sustained_return_mm.push_back(position_error_mm(i));
       break;
     }
   }
+  const auto worst = [](const std::vector<double>& v) {
+    return v.empty() ? kNaN : *std::max_element(v.begin(), v.end());
+  };
   errors.median_after_return_mm = median(errors.after_return_mm);
-  errors.worst_after_return_mm =
-      errors.after_return_mm.empty()
-          ? kNaN
-          : *std::max_element(errors.after_return_mm.begin(), errors.after_return_mm.end());
+  errors.worst_after_return_mm = worst(errors.after_return_mm);
+  errors.median_after_sustained_return_mm = median(errors.after_sustained_return_mm);
+  errors.worst_after_sustained_return_mm = worst(errors.after_sustained_return_mm);
   return errors;
 }
 

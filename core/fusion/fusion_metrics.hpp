@@ -59,6 +59,10 @@ FusionErrors fusion_errors(const std::vector<PoseCsvRow>& estimate, const std::v
 //                                 exposures, the error `settle_s` after the exposure that ends it
 //                                 (the nearest row at or after that time with a reference and a
 //                                 valid estimate, within 0.1 s of it), and its median and maximum
+//   after_sustained_return_mm     the same for the returns where the camera stays: no gap of
+//                                 more than `stay_gap_s` between the frames up to settle_s after
+//                                 the return (a return of one or two frames that leave again is
+//                                 dead reckoning again, from a velocity no frame has measured)
 // NaN where there is no row (no return). Same input rules as fusion_errors.
 struct OutageErrors {
   double orientation_rmse_deg = 0.0;
@@ -68,11 +72,14 @@ struct OutageErrors {
   std::vector<double> after_return_mm;
   double median_after_return_mm = 0.0;
   double worst_after_return_mm = 0.0;
+  std::vector<double> after_sustained_return_mm;
+  double median_after_sustained_return_mm = 0.0;
+  double worst_after_sustained_return_mm = 0.0;
 };
 OutageErrors outage_errors(const std::vector<PoseCsvRow>& estimate, const std::vector<bool>& valid,
                            const std::vector<ReferenceRow>& reference,
                            const std::vector<CameraCsvRow>& camera, double near_s = 1.0,
-                           double gap_s = 1.0, double settle_s = 0.5);
+                           double gap_s = 1.0, double settle_s = 0.5, double stay_gap_s = 0.2);
 
 // Jitter at rest: the RMS, over windows of `window_s` where the reference moves less than
 // `still_mm`, of the estimate's deviation from its own window mean (position, mm) — the

@@ -238,6 +238,15 @@ TEST(FusionMetricsTest, OutageErrorsNearCameraMaxAndReturns) {
   EXPECT_NEAR(e.after_return_mm[0], 7.0, 1e-9);
   EXPECT_NEAR(e.median_after_return_mm, 7.0, 1e-9);
   EXPECT_NEAR(e.worst_after_return_mm, 7.0, 1e-9);
+  // The camera stays after it (30 Hz throughout): a sustained return.
+  ASSERT_EQ(e.after_sustained_return_mm.size(), 1u);
+  EXPECT_NEAR(e.worst_after_sustained_return_mm, 7.0, 1e-9);
+  // A return of one frame that leaves again for 0.4 s is not one.
+  const auto brief = frames(9.99, {{2.0, 5.0}, {5.01, 5.4}});
+  const OutageErrors b = outage_errors(est, valid, ref, brief);
+  EXPECT_EQ(b.after_return_mm.size(), 1u);
+  EXPECT_TRUE(b.after_sustained_return_mm.empty());
+  EXPECT_TRUE(std::isnan(b.worst_after_sustained_return_mm));
   // No gap that long: no return, NaN.
   const OutageErrors none = outage_errors(est, valid, ref, camera, 1.0, 4.0);
   EXPECT_TRUE(none.after_return_mm.empty());
