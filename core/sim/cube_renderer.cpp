@@ -15,11 +15,13 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
+#include "core/sim/capsule.hpp"
 #include "core/sim/rng.hpp"
 #include "core/vision/marker_image.hpp"
 
@@ -33,6 +35,8 @@ constexpr int kTexelsPerCell = 48;
 constexpr int kEdgeSamples = 16;
 // Margin around the projected cube, pixels (sub-pixel samples reach half a pixel out).
 constexpr int kBoxMarginPx = 2;
+// Samples per marker side for the hand's coverage of a marker (visible_markers).
+constexpr int kCoverageGrid = 20;
 
 // One face of the cube at one sub-pose, in the camera frame, ready for ray intersection.
 struct FaceSetup {
@@ -42,9 +46,34 @@ struct FaceSetup {
   const cv::Mat* texture = nullptr;
 };
 
-// The front faces of the cube at one pose (at most three).
+// One capsule of the hand at one sub-pose, in the camera frame.
+struct CapsuleSetup {
+  Capsule capsule;
+  Eigen::Vector3d bound_centre;  // a bounding sphere, for a cheap first test
+  double bound_r2 = 0;
+};
+
+// The skin's texture: a sum of plane waves fixed in B, cos(k_B . p_B + phase); per sub-pose the
+// wave vectors and phases in C, so that k_C . p_C + phase_C is the same value.
+constexpr int kSkinWaves = 4;
+struct SkinWave {
+  Eigen::Vector3d k;
+  double phase = 0;
+};
+
+// The front faces of the cube (at most three) and the hand at one pose.
 struct PoseSetup {
   std::vector<FaceSetup> faces;
+  std::vector<CapsuleSetup> capsules;
+  std::array<SkinWave, kSkinWaves> skin_waves{};
+};
+
+// A band of image rows read out at one time (rolling shutter; the whole image without) and the
+// sub-poses of its exposure.
+struct Band {
+  int row_begin = 0, row_end = 0;
+  std::vector<Eigen::Isometry3d> poses;
+  std::vector<PoseSetup> setups;
 };
 
 // Face-local coordinates -> texture coordinates (texel centres at integers).
@@ -64,33 +93,93 @@ void check_params(const RenderParams& p) {
   if (p.blur_px < 0 || p.read_noise < 0 || p.shot_noise < 0 || p.exposure_s < 0) {
     throw std::invalid_argument("render: blur_px, read_noise, shot_noise and exposure_s must be >= 0");
   }
+  if (!(p.readout_s >= 0)) throw std::invalid_argument("render: readout_s must be >= 0");
+  if (p.readout_bands < 1) throw std::invalid_argument("render: readout_bands must be >= 1");
+  for (const Capsule& c : p.hand.capsules_B) {
+    if (!(c.radius_m > 0) || !c.a.allFinite() || !c.b.allFinite()) {
+      throw std::invalid_argument("render: hand capsules need finite ends and a radius > 0");
+    }
+  }
 }
 
-// The sub-poses of the exposure (one without motion): T_C_B at mid-exposure, the cube turning
-// about its own centre at w_C and moving at v_C.
+// The cube at time t (s) from T_C_B's, turning about its own centre at w_C and moving at v_C.
+Eigen::Isometry3d pose_at(const Eigen::Isometry3d& T_C_B, const RenderParams& p, double t) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  const double angle = p.w_C_rad_s.norm() * t;
+  const Eigen::Matrix3d dR =
+      angle > 0 ? Eigen::AngleAxisd(angle, p.w_C_rad_s.normalized()).toRotationMatrix()
+                : Eigen::Matrix3d::Identity();
+  T.linear() = dR * T_C_B.linear();
+  T.translation() = T_C_B.translation() + p.v_C_m_s * t;
+  return T;
+}
+
+bool is_moving(const RenderParams& p) { return p.w_C_rad_s.norm() > 0 || p.v_C_m_s.norm() > 0; }
+
+// Readout time of image row y relative to the middle row (rolling shutter; 0 without).
+double row_time(const RenderParams& p, double y, int height) {
+  return p.readout_s > 0 ? p.readout_s * ((y + 0.5) / height - 0.5) : 0.0;
+}
+
+// The sub-poses of an exposure centred `t_mid` after T_C_B's time (one without motion).
 std::vector<Eigen::Isometry3d> sub_poses(const Eigen::Isometry3d& T_C_B, const RenderParams& p,
-                                         double exposure_s) {
-  const bool moving = exposure_s > 0 && (p.w_C_rad_s.norm() > 0 || p.v_C_m_s.norm() > 0);
-  const int count = moving ? p.motion_samples : 1;
+                                         double exposure_s, double t_mid) {
+  const bool moving = is_moving(p);
+  const int count = moving && exposure_s > 0 ? p.motion_samples : 1;
   std::vector<Eigen::Isometry3d> poses;
   poses.reserve(static_cast<size_t>(count));
   for (int k = 0; k < count; ++k) {
-    const double t = moving ? exposure_s * ((k + 0.5) / count - 0.5) : 0.0;
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    const double angle = p.w_C_rad_s.norm() * t;
-    const Eigen::Matrix3d dR =
-        angle > 0 ? Eigen::AngleAxisd(angle, p.w_C_rad_s.normalized()).toRotationMatrix()
-                  : Eigen::Matrix3d::Identity();
-    T.linear() = dR * T_C_B.linear();
-    T.translation() = T_C_B.translation() + p.v_C_m_s * t;
-    poses.push_back(T);
+    const double t = count > 1 ? exposure_s * ((k + 0.5) / count - 0.5) : 0.0;
+    poses.push_back(moving ? pose_at(T_C_B, p, t_mid + t) : T_C_B);
   }
   return poses;
 }
 
+// The image's row bands: one (the global shutter) unless the readout takes time and the cube moves.
+std::vector<Band> make_bands(const Eigen::Isometry3d& T_C_B, const RenderParams& p,
+                             double exposure_s, int height) {
+  const int count = p.readout_s > 0 && is_moving(p) ? std::min(p.readout_bands, height) : 1;
+  std::vector<Band> bands(static_cast<size_t>(count));
+  for (int b = 0; b < count; ++b) {
+    Band& band = bands[static_cast<size_t>(b)];
+    band.row_begin = static_cast<int>(static_cast<int64_t>(height) * b / count);
+    band.row_end = static_cast<int>(static_cast<int64_t>(height) * (b + 1) / count);
+    const double centre_row = 0.5 * (band.row_begin + band.row_end) - 0.5;
+    band.poses = sub_poses(T_C_B, p, exposure_s, row_time(p, centre_row, height));
+  }
+  return bands;
+}
+
+std::array<SkinWave, kSkinWaves> skin_waves_B(uint64_t seed) {
+  std::array<SkinWave, kSkinWaves> waves{};
+  Rng rng(mix_seed(seed, 0x5c1u));
+  for (SkinWave& w : waves) {
+    // Wavelengths of 1.5-6 mm (creases and pores are finer than a pixel at 0.5 m; these are the
+    // blotches and folds a camera resolves), random directions.
+    const Eigen::Vector3d dir = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
+    w.k = dir * (2 * std::numbers::pi / rng.uniform(0.0015, 0.006));
+    w.phase = rng.uniform(0, 2 * std::numbers::pi);
+  }
+  return waves;
+}
+
 PoseSetup setup_pose(const vision::CubeModel& model, const std::vector<cv::Mat>& textures,
-                     const Eigen::Isometry3d& T_C_B, const RenderParams& p) {
+                     const Eigen::Isometry3d& T_C_B, const RenderParams& p,
+                     const std::array<SkinWave, kSkinWaves>& waves_B) {
   PoseSetup setup;
+  for (const Capsule& c : p.hand.capsules_B) {
+    CapsuleSetup cs;
+    cs.capsule = {T_C_B * c.a, T_C_B * c.b, c.radius_m};
+    cs.bound_centre = 0.5 * (cs.capsule.a + cs.capsule.b);
+    const double bound_r = 0.5 * (cs.capsule.b - cs.capsule.a).norm() + c.radius_m;
+    cs.bound_r2 = bound_r * bound_r;
+    setup.capsules.push_back(cs);
+  }
+  for (size_t i = 0; i < waves_B.size(); ++i) {
+    // k_B . p_B with p_B = R_C_B^T (p_C - t): k_C = R_C_B k_B, phase_C = phase - k_C . t.
+    setup.skin_waves[i].k = T_C_B.linear() * waves_B[i].k;
+    setup.skin_waves[i].phase = waves_B[i].phase - setup.skin_waves[i].k.dot(T_C_B.translation());
+  }
   const Eigen::Matrix3d R = T_C_B.linear();
   for (size_t i = 0; i < model.faces.size(); ++i) {
     const vision::CubeFace& face = model.faces[i];
@@ -145,7 +234,30 @@ double trace(const PoseSetup& pose, const TextureMap& map, double half_edge, dou
     const double white = bilinear(*f.texture, tx, ty);
     radiance = (p.black_albedo + (p.white_albedo - p.black_albedo) * white) * f.shade;
   }
-  return radiance;
+  if (pose.capsules.empty()) return radiance;
+  // The hand: the nearest capsule in front of whatever the ray hit (the depth test).
+  const Eigen::Vector3d d(rx, ry, 1.0);
+  const double dd = d.squaredNorm();
+  const Capsule* hit = nullptr;
+  Eigen::Vector3d normal;
+  for (const CapsuleSetup& c : pose.capsules) {
+    // Distance^2 of the bounding sphere's centre from the ray's line: |c x d|^2 / |d|^2.
+    if (c.bound_centre.cross(d).squaredNorm() > c.bound_r2 * dd) continue;
+    double s = 0;
+    Eigen::Vector3d n;
+    if (intersect_capsule(c.capsule, Eigen::Vector3d::Zero(), d, s, n) && s < nearest) {
+      nearest = s;
+      normal = n;
+      hit = &c.capsule;
+    }
+  }
+  if (hit == nullptr) return radiance;
+  const Eigen::Vector3d point = nearest * d;
+  double texture = 0;
+  for (const SkinWave& w : pose.skin_waves) texture += std::cos(w.k.dot(point) + w.phase);
+  const double albedo =
+      p.hand.skin_albedo * std::max(0.0, 1.0 + p.hand.skin_texture * texture / std::sqrt(0.5 * kSkinWaves));
+  return albedo * (p.ambient + p.diffuse * std::max(0.0, normal.dot(p.light_dir_C.normalized())));
 }
 
 cv::Mat make_background(const vision::CameraIntrinsics& in, const RenderParams& p) {
@@ -172,27 +284,42 @@ cv::Mat make_background(const vision::CameraIntrinsics& in, const RenderParams& 
   return background;
 }
 
-// Pixel rectangle containing the cube's image at every sub-pose; the whole image when a corner
-// is behind the camera (the projection is then not bounded by the projected points).
-cv::Rect cube_box(const vision::CubeModel& model, const vision::CameraIntrinsics& in,
-                  const std::vector<Eigen::Isometry3d>& poses) {
+// Points along the edges of the box [lo, hi] (in B) at pose T, appended to `points`; false when
+// one is behind the camera.
+bool box_edge_points(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                     const Eigen::Isometry3d& T, std::vector<cv::Point3d>& points) {
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int corner = 0; corner < 4; ++corner) {
+      Eigen::Vector3d a, b;
+      const int i1 = (axis + 1) % 3, i2 = (axis + 2) % 3;
+      a[axis] = lo[axis];
+      b[axis] = hi[axis];
+      a[i1] = b[i1] = (corner & 1) ? hi[i1] : lo[i1];
+      a[i2] = b[i2] = (corner & 2) ? hi[i2] : lo[i2];
+      for (int k = 0; k <= kEdgeSamples; ++k) {
+        const Eigen::Vector3d q = T * (a + (b - a) * (static_cast<double>(k) / kEdgeSamples));
+        if (q.z() <= 1e-6) return false;
+        points.emplace_back(q.x(), q.y(), q.z());
+      }
+    }
+  }
+  return true;
+}
+
+// Pixel rectangle containing the image of the cube and the hand at every sub-pose; the whole
+// image when a point is behind the camera (the projection is then not bounded by the projected
+// points).
+cv::Rect scene_box(const vision::CubeModel& model, const vision::CameraIntrinsics& in,
+                   const std::vector<Band>& bands, const RenderParams& p) {
   const cv::Rect image(0, 0, in.width, in.height);
-  const double h = 0.5 * model.edge_m;
+  const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.5 * model.edge_m);
   std::vector<cv::Point3d> points;
-  for (const Eigen::Isometry3d& T : poses) {
-    for (int axis = 0; axis < 3; ++axis) {
-      for (int corner = 0; corner < 4; ++corner) {
-        Eigen::Vector3d a, b;
-        const double s1 = (corner & 1) ? h : -h, s2 = (corner & 2) ? h : -h;
-        a[axis] = -h;
-        b[axis] = h;
-        a[(axis + 1) % 3] = b[(axis + 1) % 3] = s1;
-        a[(axis + 2) % 3] = b[(axis + 2) % 3] = s2;
-        for (int k = 0; k <= kEdgeSamples; ++k) {
-          const Eigen::Vector3d q = T * (a + (b - a) * (static_cast<double>(k) / kEdgeSamples));
-          if (q.z() <= 1e-6) return image;
-          points.emplace_back(q.x(), q.y(), q.z());
-        }
+  for (const Band& band : bands) {
+    for (const Eigen::Isometry3d& T : band.poses) {
+      if (!box_edge_points(-half, half, T, points)) return image;
+      for (const Capsule& c : p.hand.capsules_B) {
+        const Eigen::Vector3d r = Eigen::Vector3d::Constant(c.radius_m);
+        if (!box_edge_points(c.a.cwiseMin(c.b) - r, c.a.cwiseMax(c.b) + r, T, points)) return image;
       }
     }
   }
@@ -344,10 +471,12 @@ cv::Mat CubeRenderer::render_radiance(const Eigen::Isometry3d& T_C_B, const Rend
   check_params(params);
   if (!(exposure_s >= 0)) throw std::invalid_argument("render: exposure_s must be >= 0");
   if (!T_C_B.matrix().allFinite()) throw std::invalid_argument("render: T_C_B is not finite");
-  const std::vector<Eigen::Isometry3d> poses = sub_poses(T_C_B, params, exposure_s);
-  std::vector<PoseSetup> setups;
-  for (const Eigen::Isometry3d& T : poses) {
-    setups.push_back(setup_pose(model_, face_textures_, T, params));
+  std::vector<Band> bands = make_bands(T_C_B, params, exposure_s, intrinsics_.height);
+  const std::array<SkinWave, kSkinWaves> waves_B = skin_waves_B(params.hand.texture_seed);
+  for (Band& band : bands) {
+    for (const Eigen::Isometry3d& T : band.poses) {
+      band.setups.push_back(setup_pose(model_, face_textures_, T, params, waves_B));
+    }
   }
   const cv::Mat background = make_background(intrinsics_, params);
   cv::Mat linear = background.clone();
@@ -359,9 +488,12 @@ cv::Mat CubeRenderer::render_radiance(const Eigen::Isometry3d& T_C_B, const Rend
   map.margin = 0.5 * (face_textures_.front().cols - cells * kTexelsPerCell);
   const double half_edge = 0.5 * model_.edge_m;
 
-  const cv::Rect box = cube_box(model_, intrinsics_, poses);
+  const cv::Rect box = scene_box(model_, intrinsics_, bands, params);
   const int n = params.supersample;
-  const double weight = 1.0 / (static_cast<double>(n) * n * static_cast<double>(setups.size()));
+  std::vector<const Band*> band_of_row(static_cast<size_t>(intrinsics_.height));
+  for (const Band& band : bands) {
+    for (int y = band.row_begin; y < band.row_end; ++y) band_of_row[static_cast<size_t>(y)] = &band;
+  }
   const double fx = intrinsics_.fx(), fy = intrinsics_.fy(), cx = intrinsics_.cx(),
                cy = intrinsics_.cy();
   const bool distorted = !corner_rays_.empty();
@@ -369,6 +501,8 @@ cv::Mat CubeRenderer::render_radiance(const Eigen::Isometry3d& T_C_B, const Rend
     for (int y = rows.start; y < rows.end; ++y) {
       float* out = linear.ptr<float>(y);
       const float* bg = background.ptr<float>(y);
+      const std::vector<PoseSetup>& setups = band_of_row[static_cast<size_t>(y)]->setups;
+      const double weight = 1.0 / (static_cast<double>(n) * n * static_cast<double>(setups.size()));
       for (int x = box.x; x < box.x + box.width; ++x) {
         double sum = 0;
         cv::Vec2d ray_tl, ray_tr, ray_bl, ray_br;  // the pixel's corner rays
@@ -418,36 +552,74 @@ std::vector<CubeRenderer::VisibleMarker> CubeRenderer::visible_markers(
     const Eigen::Isometry3d& T_C_B, const RenderParams& params) const {
   std::vector<VisibleMarker> visible;
   if (!T_C_B.matrix().allFinite()) return visible;
+  std::vector<Capsule> hand_C;
+  for (const Capsule& c : params.hand.capsules_B) hand_C.push_back({T_C_B * c.a, T_C_B * c.b, c.radius_m});
+  // Whether the hand is between the camera and the point q_C.
+  const auto hidden = [&](const Eigen::Vector3d& q_C) {
+    const Eigen::Vector3d d = q_C / q_C.z();  // ray parameter = depth
+    for (const Capsule& c : hand_C) {
+      double s = 0;
+      Eigen::Vector3d n;
+      if (intersect_capsule(c, Eigen::Vector3d::Zero(), d, s, n) && s < q_C.z() * (1 - 1e-9)) {
+        return true;
+      }
+    }
+    return false;
+  };
+  const bool rolling = params.readout_s > 0 && is_moving(params);
   for (const vision::CubeFace& face : model_.faces) {
     const Eigen::Vector3d n_C = T_C_B.linear() * face.normal_B;
     const Eigen::Vector3d c_C = T_C_B * model_.face_centre_B(face);
     if (n_C.dot(c_C) >= 0) continue;  // facing away
-    std::vector<cv::Point3d> corners_C;
-    bool in_front = true;
-    for (const Eigen::Vector3d& corner_B : model_.marker_corners_B(face)) {
-      const Eigen::Vector3d q = T_C_B * corner_B;
-      if (q.z() <= 1e-6) in_front = false;
-      corners_C.emplace_back(q.x(), q.y(), q.z());
-    }
-    if (!in_front) continue;
-    std::vector<cv::Point2d> px;
-    vision::project_points(intrinsics_, corners_C, px);
+    const std::array<Eigen::Vector3d, 4> corners_B = model_.marker_corners_B(face);
     VisibleMarker marker;
     marker.id = face.marker_id;
     bool keep = true;
     for (size_t i = 0; i < 4; ++i) {
-      marker.corners_px[i] = px[i];
-      if (px[i].x < 0 || px[i].y < 0 || px[i].x > intrinsics_.width - 1 ||
-          px[i].y > intrinsics_.height - 1) {
+      // With a rolling shutter a corner is where the cube was when its row was read: a few fixed
+      // point steps (row -> time -> pose -> row) converge, the row moving far less than the cube.
+      Eigen::Isometry3d T = T_C_B;
+      for (int step = 0; step < (rolling ? 4 : 1); ++step) {
+        const Eigen::Vector3d q = T * corners_B[i];
+        if (q.z() <= 1e-6) {
+          keep = false;
+          break;
+        }
+        std::vector<cv::Point2d> px;
+        vision::project_points(intrinsics_, {cv::Point3d(q.x(), q.y(), q.z())}, px);
+        marker.corners_px[i] = px[0];
+        if (rolling) T = pose_at(T_C_B, params, row_time(params, px[0].y, intrinsics_.height));
+      }
+      if (!keep) break;
+      const cv::Point2d& px = marker.corners_px[i];
+      if (px.x < 0 || px.y < 0 || px.x > intrinsics_.width - 1 || px.y > intrinsics_.height - 1) {
         keep = false;
       }
+      if (!hand_C.empty()) marker.corner_covered[i] = hidden(T_C_B * corners_B[i]);
     }
+    if (!keep) continue;
     for (const RenderParams::Occluder& o : params.occluders) {
       if (o.radius_px > 0 && distance_to_quad(marker.corners_px, o.centre_px) < o.radius_px) {
         keep = false;
       }
     }
-    if (keep) visible.push_back(marker);
+    if (!keep) continue;
+    if (!hand_C.empty()) {
+      // The covered fraction of the marker's area: the centres of a grid of cells on it.
+      const Eigen::Vector3d origin = corners_B[3];  // bottom-left
+      const Eigen::Vector3d right = corners_B[2] - corners_B[3], up = corners_B[0] - corners_B[3];
+      int covered = 0;
+      for (int j = 0; j < kCoverageGrid; ++j) {
+        for (int i = 0; i < kCoverageGrid; ++i) {
+          const Eigen::Vector3d q_B =
+              origin + right * ((i + 0.5) / kCoverageGrid) + up * ((j + 0.5) / kCoverageGrid);
+          if (hidden(T_C_B * q_B)) ++covered;
+        }
+      }
+      marker.covered_fraction = static_cast<double>(covered) / (kCoverageGrid * kCoverageGrid);
+      if (covered == kCoverageGrid * kCoverageGrid) continue;  // all behind the hand
+    }
+    visible.push_back(marker);
   }
   return visible;
 }

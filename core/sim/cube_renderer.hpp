@@ -20,6 +20,7 @@
 #include <optional>
 
 #include "core/sim/camera_pipeline.hpp"
+#include "core/sim/hand_model.hpp"
 #include "core/vision/camera_model.hpp"
 #include "core/vision/cube_model.hpp"
 
@@ -55,6 +56,15 @@ struct RenderParams {
     double linear = 0.5;
   };
   std::vector<Occluder> occluders;
+  // A hand holding the cube (hand_model.hpp): capsules fixed in B, moving with the cube (motion
+  // blur, rolling shutter), drawn with a depth test against the cube's faces. None: no hand.
+  HandShape hand;
+  // Rolling shutter: the rows are read out over readout_s, top to bottom; T_C_B is the pose at
+  // the middle row's (mid-exposure) time, row y's that of (y + 0.5) / height - 0.5 readouts later,
+  // under the same (w_C, v_C). The rows are rendered in readout_bands bands of one pose each.
+  // 0: a global shutter.
+  double readout_s = 0.0;
+  int readout_bands = 24;
   uint64_t seed = 1;  // noise and clutter
 };
 
@@ -74,11 +84,15 @@ class CubeRenderer {
   static CameraPipelineParams pipeline_params(const RenderParams& params);
 
   // Ground-truth corners of every marker visible at T_C_B (facing the camera, all four corners in
-  // front of it and inside the image, not behind an occluder): id and distorted pixels in
-  // OpenCV's corner order.
+  // front of it and inside the image, not touching a disc occluder, not wholly behind the hand):
+  // id and distorted pixels in OpenCV's corner order (with a rolling shutter: where each corner's
+  // row saw it). The hand may cover part of a marker: covered_fraction is the part of its area
+  // behind the hand (sampled on a 20 x 20 grid at T_C_B), corner_covered which corners are.
   struct VisibleMarker {
     int id = -1;
     std::array<cv::Point2d, 4> corners_px;
+    double covered_fraction = 0.0;
+    std::array<bool, 4> corner_covered{};
   };
   std::vector<VisibleMarker> visible_markers(const Eigen::Isometry3d& T_C_B,
                                              const RenderParams& params = {}) const;
