@@ -68,6 +68,7 @@ struct DemoOptions {
   std::string runtime;  // empty: this build's headless test runtime
   std::string probe;    // empty: this build's cubexr-probe, else the one next to cubexr
   std::string layer = "auto";
+  std::string camera_profile = "webcam";  // the headline figures are those of real use
   bool json = false;
 };
 
@@ -272,6 +273,7 @@ void write_plot(const fs::path& path, const std::vector<DemoRow>& rows, const De
   panels.push_back(Panel{"grip force", "N", {std::move(grip_true), std::move(grip)}, std::nullopt});
   plot::TimeSeriesPlotParams params;
   params.title = "cubexr demo: simulated cube (motion " + o.motion + ", grip " + o.grip +
+                 ", camera " + o.camera_profile +
                  ") through the OpenXR loader, test runtime and cubexr layer";
   plot::plot_time_series(path.string(), panels, params);
 }
@@ -313,6 +315,7 @@ void run_demo(const DemoOptions& o) {
   sp.name = "cubexr-demo";
   sp.camera_params.intrinsics_path = o.intrinsics;
   sp.camera_params.cube_path = o.cube;
+  sp.camera_params.camera_profile = o.camera_profile;
   std::unique_ptr<SimRig> rig;
   try {
     rig = std::make_unique<SimRig>(sp);
@@ -326,9 +329,10 @@ void run_demo(const DemoOptions& o) {
     fail(4, e.what());
   }
   if (!o.json) {
-    std::printf("simulated cube %s at %s (motion %s, grip %s, seed %llu), camera %s\n",
+    std::printf("simulated cube %s at %s (motion %s, grip %s, seed %llu), camera %s (profile %s)\n",
                 rig->device_id_string().c_str(), rig->endpoint().c_str(), o.motion.c_str(),
-                o.grip.c_str(), static_cast<unsigned long long>(o.seed), rig->camera_url().c_str());
+                o.grip.c_str(), static_cast<unsigned long long>(o.seed), rig->camera_url().c_str(),
+                o.camera_profile.c_str());
     std::printf("application: %s through the OpenXR loader\n  runtime %s\n  layer   %s\n",
                 paths.probe.c_str(), paths.runtime_manifest.c_str(),
                 paths.layer_data_dir.empty() ? "the installed cubexr layer"
@@ -410,7 +414,9 @@ void run_demo(const DemoOptions& o) {
   if (o.json) {
     Json::StreamWriterBuilder writer;
     writer["indentation"] = "";
-    std::cout << Json::writeString(writer, summary_json(s, out)) << "\n";
+    Json::Value summary = summary_json(s, out);
+    summary["camera_profile"] = o.camera_profile;
+    std::cout << Json::writeString(writer, summary) << "\n";
   } else {
     std::printf(
         "\n%zu rows; profile %s; position tracked in %zu (%.0f %%), orientation valid in %zu\n",
@@ -481,6 +487,7 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--cube", o->cube, "Cube model (markers, IMU placement)")
       ->check(CLI::ExistingFile)
       ->capture_default_str();
+  add_camera_profile_option(*cmd, o->camera_profile);
   cmd->add_option("--runtime", o->runtime,
                   "OpenXR runtime manifest (XR_RUNTIME_JSON) with headless sessions; default: "
                   "this build's headless test runtime");

@@ -3,7 +3,8 @@
 // --seconds or Ctrl-C, showing its progress once a second on stderr.
 //
 //   cubexr record --device ID [--camera DEV --intrinsics CAM.yaml] [--cube MODEL.json] --out DIR
-//   cubexr record --simulate MOTION [--seed N] [--grip NAME] [--no-camera] --seconds S --out DIR
+//   cubexr record --simulate MOTION [--seed N] [--grip NAME] [--no-camera] [--camera-profile P]
+//                 --seconds S --out DIR
 //
 // --simulate runs the firmware core on the simulated board over loopback UDP (the real device
 // path) and renders its camera (sim::SyntheticCamera), and stores the ground truth (truth.csv).
@@ -62,6 +63,7 @@ struct RecordOptions {
   double hold_s = 3.0;
   bool no_camera = false;
   double camera_fps = 30.0;
+  std::string camera_profile = "ideal";  // a dataset's camera; webcam for a realistic one
 };
 
 [[noreturn]] void fail(int code, const std::string& message) {
@@ -176,7 +178,8 @@ void run_record(const RecordOptions& o) {
   if (want_camera) {
     setup.intrinsics = intrinsics;
     if (simulated) {
-      const sim::SyntheticCameraParams cp = device_camera_params(*simulation.device, o.camera_fps);
+      const sim::SyntheticCameraParams cp =
+          device_camera_params(*simulation.device, o.camera_fps, o.camera_profile);
       const std::shared_ptr<const sim::Motion> motion = device_motion(*simulation.device);
       auto camera =
           std::make_unique<sim::SyntheticCamera>(sim::CubeRenderer(model, *intrinsics), motion, cp);
@@ -340,6 +343,7 @@ void register_record(CLI::App& app) {
   cmd->add_option("--camera-fps", o->camera_fps, "Simulated camera frame rate")
       ->check(CLI::Range(1.0, 120.0))
       ->capture_default_str();
+  add_camera_profile_option(*cmd, o->camera_profile);
   cmd->callback([o] { run_record(*o); });
 }
 

@@ -40,6 +40,7 @@ struct SimOptions {
   int camera_port = -1;  // < 0: no camera; 0: an ephemeral port
   double camera_fps = 30.0;
   std::string camera_bind = "127.0.0.1";
+  std::string camera_profile = "webcam";  // what a user sees: a held cube on a webcam
   std::string intrinsics_path = std::string(CUBEXR_MANIFEST_DIR) + "/camera-default.yaml";
   std::string cube_path = std::string(CUBEXR_MANIFEST_DIR) + "/cube-default.json";
 };
@@ -132,6 +133,7 @@ int run_sim(const SimOptions& o) {
     cp.port = static_cast<uint16_t>(o.camera_port);
     cp.intrinsics_path = o.intrinsics_path;
     cp.cube_path = o.cube_path;
+    cp.camera_profile = o.camera_profile;
     try {
       camera = std::make_unique<SimCameraServer>(*devices.front(), cp);
     } catch (const std::exception& e) {
@@ -139,8 +141,9 @@ int run_sim(const SimOptions& o) {
       for (auto& d : devices) d->stop();
       return 4;
     }
-    std::printf("simulated camera of %s: %s (%.0f fps)\n", devices.front()->id_string().c_str(),
-                camera->url().c_str(), o.camera_fps);
+    std::printf("simulated camera of %s: %s (%.0f fps, camera profile %s)\n",
+                devices.front()->id_string().c_str(), camera->url().c_str(), o.camera_fps,
+                o.camera_profile.c_str());
   }
   std::fflush(stdout);
   std::vector<wire::SessionState> last(devices.size(), wire::SessionState::kUnbound);
@@ -206,6 +209,7 @@ void register_sim(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--camera-bind", opts->camera_bind, "Address the camera server listens on")
       ->capture_default_str();
+  add_camera_profile_option(*cmd, opts->camera_profile);
   cmd->add_option("--intrinsics", opts->intrinsics_path,
                   "Simulated camera intrinsics (OpenCV YAML)")
       ->capture_default_str();

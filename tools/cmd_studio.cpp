@@ -46,6 +46,7 @@ struct StudioOptions {
   uint64_t seed = 1;
   std::string grip = "squeeze";
   double hold_s = 2.5;
+  std::string camera_profile = "ideal";  // --simulate's camera
   std::string device;
   std::string camera;
   std::string intrinsics_path;
@@ -105,6 +106,7 @@ void run_studio(const StudioOptions& o) {
     // The cube 0.45 m from the camera (the rig's default is 0.6 m), as held up to a webcam: the
     // figure-eight still stays in view.
     sp.camera_params.cube_offset_C = Eigen::Vector3d(0.0, 0.0, -0.15);
+    sp.camera_params.camera_profile = o.camera_profile;
     sp.camera_params.intrinsics_path =
         o.intrinsics_path.empty() ? std::string(CUBEXR_MANIFEST_DIR) + "/camera-640x360.yaml"
                                   : o.intrinsics_path;
@@ -187,6 +189,7 @@ void register_studio(CLI::App& app) {
                   "and its rendered camera, with ground truth")
       ->check(motion_check());
   add_simulation_options(*cmd, o->seed, o->grip, o->hold_s);
+  add_camera_profile_option(*cmd, o->camera_profile);
   cmd->add_option("--device", o->device,
                   "A real cube: device id or HOST:PORT (empty: the first free cube)");
   cmd->add_option("--camera", o->camera,

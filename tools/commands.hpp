@@ -158,4 +158,8 @@ bool display_available();
 // --seed, --grip and --hold of a command that simulates a cube (record, studio).
 void add_simulation_options(CLI::App& cmd, uint64_t& seed, std::string& grip, double& hold_s);
 
+// --camera-profile of a command with a simulated camera: a name of sim::camera_profile_names()
+// (an unknown one is refused with the list).
+CLI::Option* add_camera_profile_option(CLI::App& cmd, std::string& profile);
+
 }  // namespace cubexr::tools

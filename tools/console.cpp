@@ -12,6 +12,7 @@
 
 #include "core/protocol/device_client.hpp"
 #include "core/protocol/endpoint.hpp"
+#include "core/sim/camera_profile.hpp"
 #include "core/sim/grip_profile.hpp"
 #include "core/sim/motion.hpp"
 #include "tools/commands.hpp"
@@ -120,6 +121,25 @@ bool display_available() {
     if (v != nullptr && *v != '\0') return true;
   }
   return false;
+}
+
+CLI::Option* add_camera_profile_option(CLI::App& cmd, std::string& profile) {
+  const CLI::Validator known(
+      [](std::string& name) {
+        try {
+          (void)sim::camera_profile(name);
+          return std::string();
+        } catch (const std::invalid_argument& e) {
+          return std::string(e.what());
+        }
+      },
+      "PROFILE");
+  return cmd
+      .add_option("--camera-profile", profile,
+                  "What the simulated camera renders: " + sim::camera_profile_list() +
+                      " (docs/accuracy.md, \"Camera profiles\")")
+      ->check(known)
+      ->capture_default_str();
 }
 
 void add_simulation_options(CLI::App& cmd, uint64_t& seed, std::string& grip, double& hold_s) {

@@ -21,7 +21,8 @@ cubexr_warnings(cubexr_sim)
 
 # The synthetic camera: the textured cube rendered through a camera model, and a frame source
 # of it. A separate library so that cubexr_sim stays free of OpenCV.
-add_library(cubexr_sim_camera STATIC camera_pipeline.cpp hand_model.cpp cube_renderer.cpp synthetic_camera.cpp)
+add_library(cubexr_sim_camera STATIC
+  camera_pipeline.cpp hand_model.cpp cube_renderer.cpp synthetic_camera.cpp camera_profile.cpp)
 target_include_directories(cubexr_sim_camera PUBLIC ${CUBEXR_ROOT})
 target_link_libraries(cubexr_sim_camera PUBLIC cubexr_vision cubexr_sim)
 cubexr_warnings(cubexr_sim_camera)

@@ -37,6 +37,27 @@ SyntheticCamera::SyntheticCamera(CubeRenderer renderer, std::shared_ptr<const Mo
   if (!(params_.fps > 0)) throw std::invalid_argument("SyntheticCamera: fps must be > 0");
   T_C_W_ = params_.T_C_W ? *params_.T_C_W : default_T_C_W(motion_->at(params_.t0_s).p_W_B);
   start_host_ns_ = params_.start_host_ns >= 0 ? params_.start_host_ns : protocol::host_now_ns();
+  if (params_.hand) {
+    const MotionState rest = motion_->at(0.0);
+    const Eigen::Matrix3d R_C_B = T_C_W_.linear() * rest.q_W_B.normalized().toRotationMatrix();
+    hand_.emplace(*params_.hand, renderer_.model().edge_m,
+                  HandModel::grip_frame_B(R_C_B, params_.hand->thumb_side));
+  }
+}
+
+RenderParams SyntheticCamera::render_params(uint64_t index) const {
+  const double t_s = params_.t0_s + static_cast<double>(index) / params_.fps;
+  RenderParams render = params_.render;
+  render.seed = params_.render.seed + index;
+  if (render.exposure_s > 0 || render.readout_s > 0) {
+    // Rigid-body rates in the camera frame: R_C_B w_B and R_C_W v_W.
+    const MotionState s = motion_->at(t_s);
+    const Eigen::Matrix3d R_C_W = T_C_W_.linear();
+    render.w_C_rad_s = R_C_W * (s.q_W_B.normalized() * s.w_B);
+    render.v_C_m_s = R_C_W * s.v_W;
+  }
+  if (hand_) render.hand = hand_->shape(params_.grip_force_n ? params_.grip_force_n(t_s) : 0.0);
+  return render;
 }
 
 int64_t SyntheticCamera::frame_time_ns(uint64_t index) const {
@@ -66,16 +87,7 @@ bool SyntheticCamera::read(vision::Frame& frame) {
     }
   }
   const uint64_t index = next_index_++;
-  const MotionState s = motion_->at(params_.t0_s + static_cast<double>(index) / params_.fps);
-  RenderParams render = params_.render;
-  render.seed = params_.render.seed + index;
-  if (render.exposure_s > 0) {
-    // Rigid-body rates in the camera frame: R_C_B w_B and R_C_W v_W.
-    const Eigen::Matrix3d R_C_W = T_C_W_.linear();
-    render.w_C_rad_s = R_C_W * (s.q_W_B.normalized() * s.w_B);
-    render.v_C_m_s = R_C_W * s.v_W;
-  }
-  frame.image = renderer_.render(T_C_B(index), render);
+  frame.image = renderer_.render(T_C_B(index), render_params(index));
   frame.t_host_ns = frame_time_ns(index);
   frame.index = index;
   frame.name.clear();

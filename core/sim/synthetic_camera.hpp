@@ -5,11 +5,13 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "core/sim/cube_renderer.hpp"
+#include "core/sim/hand_model.hpp"
 #include "core/sim/motion.hpp"
 #include "core/vision/frame_source.hpp"
 
@@ -30,9 +32,17 @@ struct SyntheticCameraParams {
   // Camera pose in the motion's world W; unset: 0.6 m in front of the cube's start position
   // (along W's -y, W +y being forward), looking at it level (camera x = W +x, y = W -z).
   std::optional<Eigen::Isometry3d> T_C_W;
-  // Rendering; with exposure_s > 0 the motion's velocities at each frame set the motion blur
-  // (w_C_rad_s, v_C_m_s are overwritten). `seed` is offset by the frame index for the noise.
+  // Rendering; with exposure_s > 0 or readout_s > 0 the motion's velocities at each frame set the
+  // motion blur and the rolling shutter's shear (w_C_rad_s, v_C_m_s are overwritten). `seed` is
+  // offset by the frame index for the noise. `hand` is overwritten when `hand` below is set.
   RenderParams render;
+  // A hand holding the cube: set, each frame draws it at grip_force_n(frame time), in the grip
+  // frame HandModel::grip_frame_B puts it for the cube's pose at motion time 0 (so a restarted
+  // camera sees the same grip).
+  std::optional<HandModel::Params> hand;
+  // The total grip force (N, all force sensors) at motion time t_s: the hand that squeezes the
+  // sensors is the one the camera sees. Unset: 0 N (a light hold).
+  std::function<double(double t_s)> grip_force_n;
 };
 
 class SyntheticCamera : public vision::FrameSource {
@@ -52,12 +62,18 @@ class SyntheticCamera : public vision::FrameSource {
   // Frames skipped because the reader was late (paced, drop_late_frames).
   uint64_t skipped() const { return skipped_; }
   const CubeRenderer& renderer() const { return renderer_; }
+  // What frame `index` is rendered with (the hand, the blur's velocities, the seed): pass it to
+  // renderer().visible_markers for the ground truth the hand leaves visible.
+  RenderParams render_params(uint64_t index) const;
+  // The hand, if any.
+  const std::optional<HandModel>& hand() const { return hand_; }
 
  private:
   CubeRenderer renderer_;
   std::shared_ptr<const Motion> motion_;
   SyntheticCameraParams params_;
   Eigen::Isometry3d T_C_W_;
+  std::optional<HandModel> hand_;
   int64_t start_host_ns_ = 0;
   uint64_t next_index_ = 0;
   uint64_t skipped_ = 0;

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 
+#include "tests/e2e/e2e_fixture.hpp"
 #include "tests/support/shell.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -20,6 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 using cubexr::test::run_shell;
 using cubexr::test::sh_quote;
+using cubexr::e2e::e2e_camera_profile;
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 constexpr bool kSanitized = true;
@@ -30,7 +32,8 @@ constexpr bool kSanitized = false;
 // The demo's defaults (a 640x360 camera), shorter.
 std::string demo_command(const fs::path& out, const std::string& extra) {
   return sh_quote(CUBEXR_E2E_CLI) + " demo --seconds 7 --hold 2.5 --rate 30 --json --out " +
-         sh_quote(out.string()) + " " + extra;
+         sh_quote(out.string()) + " --camera-profile " + sh_quote(e2e_camera_profile()) + " " +
+         extra;
 }
 
 // The summary: the last line of the output that is a JSON object.

@@ -87,7 +87,13 @@ tools::SimRigParams DriverE2eTest::sim_params(bool camera) const {
   p.name = "cubexr-e2e-sim";
   p.camera_params.intrinsics_path = intrinsics_path_;
   p.camera_params.cube_path = source_file("manifest/cube-default.json");
+  p.camera_params.camera_profile = e2e_camera_profile();
   return p;
+}
+
+std::string e2e_camera_profile() {
+  const char* chosen = std::getenv("CUBEXR_E2E_CAMERA_PROFILE");
+  return chosen != nullptr && *chosen != '\0' ? std::string(chosen) : std::string("ideal");
 }
 
 void DriverE2eTest::write_config(const tools::SimRig& sim, const Eigen::Isometry3d& T_S_C) {

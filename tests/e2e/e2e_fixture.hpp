@@ -50,6 +50,10 @@ PoseError pose_error(const ProbeRow& row, const Eigen::Isometry3d& expected);
 int64_t to_ns(double t_host_s);
 // A file of the source tree ("manifest/cube-default.json"), as an absolute path.
 std::string source_file(const char* relative);
+// The simulated camera's profile (sim/camera_profile.hpp) of every end-to-end test, the demo's
+// included: "ideal" (the clean render the bounds were set on), unless CUBEXR_E2E_CAMERA_PROFILE
+// names another (e.g. webcam), to try the driver on a realistic camera.
+std::string e2e_camera_profile();
 
 class DriverE2eTest : public ::testing::Test {
  protected:

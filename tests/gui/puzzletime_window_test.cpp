@@ -265,7 +265,7 @@ void play_from_separate_simulator(const std::string& input) {
     ASSERT_TRUE(code && *code == 0) << writer.output();
   }
   Child sim({kCli, "sim", "--motion", "script:" + script, "--port", "0", "--camera-port", "0",
-             "--intrinsics", kIntrinsics, "--seconds", "120"},
+             "--camera-profile", "ideal", "--intrinsics", kIntrinsics, "--seconds", "120"},
             child_env(dir), dir.file("sim_out.txt"), dir.file("sim_err.txt"));
   const auto endpoint =
       sim.wait_for_output(std::regex("listening on (127\\.0\\.0\\.1:[0-9]+)"), 20s);

@@ -9,7 +9,8 @@ cubexr=$1
 id=02cbe1$(printf '%06x' $(( $$ & 0xFFFFFF )))
 dir=$(mktemp -d)
 log=$dir/sim.log
-"$cubexr" sim --id "$id" --port 0 --camera-port 0 --seconds 30 >"$log" 2>&1 &
+# The clean camera (the default, webcam, has a hand over the cube; this checks the plumbing).
+"$cubexr" sim --id "$id" --port 0 --camera-port 0 --camera-profile ideal --seconds 30 >"$log" 2>&1 &
 sim=$!
 trap 'kill $sim 2>/dev/null || true; rm -rf "$dir"' EXIT
 # Up to 5 s for the sim to print its camera's URL; the margin grows with CUBEXR_TEST_TIME_SCALE

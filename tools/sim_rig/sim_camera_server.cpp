@@ -1,18 +1,25 @@
 #include "tools/sim_rig/sim_camera_server.hpp"
 
 #include "core/protocol/host_clock.hpp"
+#include "core/sim/camera_profile.hpp"
 #include "core/sim/cube_renderer.hpp"
 #include "core/vision/camera_model.hpp"
 #include "core/vision/cube_model.hpp"
 
 namespace cubexr::tools {
 
-sim::SyntheticCameraParams device_camera_params(const fwhost::SimulatedDevice& device, double fps) {
+sim::SyntheticCameraParams device_camera_params(const fwhost::SimulatedDevice& device, double fps,
+                                                const std::string& profile) {
   sim::SyntheticCameraParams p;
   p.fps = fps;
   p.paced = true;
-  p.render.blur_px = 0.6;
-  p.render.read_noise = 2.0 / 255.0;
+  sim::apply_camera_profile(sim::camera_profile(profile), device.params().cube.seed, p);
+  const sim::SimulatedCube* cube = &device.cube();
+  p.grip_force_n = [cube](double t_s) {
+    double total = 0.0;
+    for (int c = 0; c < sim::SimulatedCube::kForceChannels; ++c) total += cube->grip_force_n(c, t_s);
+    return total;
+  };
   p.start_host_ns = protocol::host_now_ns();
   p.t0_s = static_cast<double>(p.start_host_ns - device.sim_start_host_ns()) * 1e-9;
   return p;
@@ -29,7 +36,7 @@ SimCameraServer::SimCameraServer(const fwhost::SimulatedDevice& device,
   server.port = params.port;
   server_ = std::make_unique<vision::MjpegServer>(server);
 
-  sim::SyntheticCameraParams p = device_camera_params(device, params.fps);
+  sim::SyntheticCameraParams p = device_camera_params(device, params.fps, params.camera_profile);
   const std::shared_ptr<const sim::Motion> motion = device_motion(device);
   const sim::CubeRenderer renderer(vision::load_cube_model(params.cube_path),
                                    vision::load_intrinsics(params.intrinsics_path));

@@ -27,12 +27,19 @@ struct SimCameraParams {
   // The camera moved so that the cube appears shifted by this in C (the cube put down at another
   // place in view); zero: the synthetic camera's default, 0.6 m in front of the cube.
   Eigen::Vector3d cube_offset_C = Eigen::Vector3d::Zero();
+  // What the camera renders (sim::camera_profile_names(): ideal, webcam, ...): the image
+  // pipeline, the exposure's motion blur, a hand holding the cube (a variant of the device's seed,
+  // squeezing with the device's grip force).
+  std::string camera_profile = "ideal";
 };
 
 // A synthetic camera's parameters for `device`'s motion, as `cubexr sim --camera-port` renders it:
 // paced at `fps`, frame 0 now and placed on the device's motion clock (frame k shows the truth
-// at t0 + k / fps), light blur and read noise.
-sim::SyntheticCameraParams device_camera_params(const fwhost::SimulatedDevice& device, double fps);
+// at t0 + k / fps), rendered as the camera profile `profile` says (sim/camera_profile.hpp; a hand
+// of the device's seed squeezing with the device's grip force). Throws std::invalid_argument for
+// an unknown profile. `device` must outlive the camera.
+sim::SyntheticCameraParams device_camera_params(const fwhost::SimulatedDevice& device, double fps,
+                                                const std::string& profile = "ideal");
 // The device's motion, for a camera: the device owns it and must outlive the camera.
 std::shared_ptr<const sim::Motion> device_motion(const fwhost::SimulatedDevice& device);
 
