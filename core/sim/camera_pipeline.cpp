@@ -120,6 +120,12 @@ CameraPipeline::CameraPipeline(CameraPipelineParams params) : params_(std::move(
     while (thresholds_[k] <= start) ++k;
     bucket_start_[static_cast<size_t>(b)] = static_cast<uint8_t>(k);
   }
+  if (p.sharpen_amount > 0) {
+    encoded_.resize(kBuckets + 1);
+    for (int b = 0; b <= kBuckets; ++b) {
+      encoded_[static_cast<size_t>(b)] = static_cast<float>(p.tone.encode(static_cast<double>(b) / kBuckets));
+    }
+  }
 }
 
 ExposureSetting CameraPipeline::exposure_for(double mean_radiance) const {
@@ -225,7 +231,15 @@ cv::Mat CameraPipeline::encode(const cv::Mat& signal) const {
       for (int y = rows.start; y < rows.end; ++y) {
         const float* in = signal.ptr<float>(y);
         float* e = encoded.ptr<float>(y);
-        for (int x = 0; x < signal.cols; ++x) e[x] = static_cast<float>(p.tone.encode(in[x]));
+        for (int x = 0; x < signal.cols; ++x) {
+          // The curve at kBuckets + 1 points, interpolated: within 0.01 grey levels above the
+          // first bucket (the sharpened image is not the exact-rounding path anyway).
+          const float v = std::clamp(in[x], 0.0f, 1.0f) * static_cast<float>(kBuckets);
+          const int b = std::min(static_cast<int>(v), kBuckets - 1);
+          const float f = v - static_cast<float>(b);
+          e[x] = encoded_[static_cast<size_t>(b)] +
+                 f * (encoded_[static_cast<size_t>(b) + 1] - encoded_[static_cast<size_t>(b)]);
+        }
       }
     });
     cv::Mat blurred;

@@ -109,6 +109,7 @@ class CameraPipeline {
   CameraPipelineParams params_;
   std::vector<float> thresholds_;  // thresholds_[k]: lowest linear signal giving output k + 1
   std::vector<uint8_t> bucket_start_;  // output at the start of each of 2^16 linear buckets
+  std::vector<float> encoded_;  // with sharpening: the tone curve at each bucket's start and 1
 };
 
 }  // namespace cubexr::sim

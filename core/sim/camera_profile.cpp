@@ -42,7 +42,11 @@ CameraProfile webcam() {
               "sharpening 0.8/1.5 px, JPEG 80, vignetting, gain noise";
   p.render.camera = webcam_pipeline();
   p.render.exposure_s = 0.010;
-  p.render.motion_samples = 12;
+  // 3 x 3 samples per pixel, each at one of 9 times of the exposure: a real-time render (the
+  // sim serves it at 30 fps) whose edges are still area-integrated to 1/81 of a pixel.
+  p.render.supersample = 3;
+  p.render.motion_samples = 9;
+  p.render.interleave_motion_samples = true;
   p.render.blur_px = 0.7;
   p.hand = true;
   return p;
@@ -54,7 +58,6 @@ CameraProfile webcam_short() {
   p.summary = "webcam at a 2 ms manual exposure: less smear, ~5x the gain and more noise";
   // Manual exposure, the gain still automatic (as PS Move trackers set their cameras).
   p.render.exposure_s = 0.002;
-  p.render.motion_samples = 6;
   return p;
 }
 
@@ -79,7 +82,8 @@ CameraProfile linear() {
   c.tone = ToneCurve::linear();
   p.render.camera = c;
   p.render.exposure_s = 0.010;
-  p.render.motion_samples = 12;
+  p.render.motion_samples = 16;
+  p.render.interleave_motion_samples = true;
   p.render.blur_px = 0.5;
   return p;
 }

@@ -49,13 +49,16 @@ struct FaceSetup {
 // One capsule of the hand at one sub-pose, in the camera frame.
 struct CapsuleSetup {
   Capsule capsule;
-  Eigen::Vector3d bound_centre;  // a bounding sphere, for a cheap first test
-  double bound_r2 = 0;
+  // The rays (x/z, y/z) that can meet it: the projection of its bounding box (all in front of
+  // the camera), a cheap first test. Empty (min > max) when it reaches behind the camera: then
+  // every ray is tested.
+  double rx_min = 1, rx_max = -1, ry_min = 1, ry_max = -1;
+  bool bounded = false;
 };
 
 // The skin's texture: a sum of plane waves fixed in B, cos(k_B . p_B + phase); per sub-pose the
 // wave vectors and phases in C, so that k_C . p_C + phase_C is the same value.
-constexpr int kSkinWaves = 4;
+constexpr int kSkinWaves = 3;
 struct SkinWave {
   Eigen::Vector3d k;
   double phase = 0;
@@ -170,9 +173,17 @@ PoseSetup setup_pose(const vision::CubeModel& model, const std::vector<cv::Mat>&
   for (const Capsule& c : p.hand.capsules_B) {
     CapsuleSetup cs;
     cs.capsule = {T_C_B * c.a, T_C_B * c.b, c.radius_m};
-    cs.bound_centre = 0.5 * (cs.capsule.a + cs.capsule.b);
-    const double bound_r = 0.5 * (cs.capsule.b - cs.capsule.a).norm() + c.radius_m;
-    cs.bound_r2 = bound_r * bound_r;
+    const Eigen::Vector3d r = Eigen::Vector3d::Constant(c.radius_m);
+    const Eigen::Vector3d lo = cs.capsule.a.cwiseMin(cs.capsule.b) - r;
+    const Eigen::Vector3d hi = cs.capsule.a.cwiseMax(cs.capsule.b) + r;
+    cs.bounded = lo.z() > 1e-6;
+    if (cs.bounded) {
+      // x / z over the box is extreme at its corners.
+      cs.rx_min = std::min({lo.x() / lo.z(), lo.x() / hi.z(), hi.x() / lo.z(), hi.x() / hi.z()});
+      cs.rx_max = std::max({lo.x() / lo.z(), lo.x() / hi.z(), hi.x() / lo.z(), hi.x() / hi.z()});
+      cs.ry_min = std::min({lo.y() / lo.z(), lo.y() / hi.z(), hi.y() / lo.z(), hi.y() / hi.z()});
+      cs.ry_max = std::max({lo.y() / lo.z(), lo.y() / hi.z(), hi.y() / lo.z(), hi.y() / hi.z()});
+    }
     setup.capsules.push_back(cs);
   }
   for (size_t i = 0; i < waves_B.size(); ++i) {
@@ -237,12 +248,10 @@ double trace(const PoseSetup& pose, const TextureMap& map, double half_edge, dou
   if (pose.capsules.empty()) return radiance;
   // The hand: the nearest capsule in front of whatever the ray hit (the depth test).
   const Eigen::Vector3d d(rx, ry, 1.0);
-  const double dd = d.squaredNorm();
   const Capsule* hit = nullptr;
   Eigen::Vector3d normal;
   for (const CapsuleSetup& c : pose.capsules) {
-    // Distance^2 of the bounding sphere's centre from the ray's line: |c x d|^2 / |d|^2.
-    if (c.bound_centre.cross(d).squaredNorm() > c.bound_r2 * dd) continue;
+    if (c.bounded && (rx < c.rx_min || rx > c.rx_max || ry < c.ry_min || ry > c.ry_max)) continue;
     double s = 0;
     Eigen::Vector3d n;
     if (intersect_capsule(c.capsule, Eigen::Vector3d::Zero(), d, s, n) && s < nearest) {
@@ -502,9 +511,15 @@ cv::Mat CubeRenderer::render_radiance(const Eigen::Isometry3d& T_C_B, const Rend
       float* out = linear.ptr<float>(y);
       const float* bg = background.ptr<float>(y);
       const std::vector<PoseSetup>& setups = band_of_row[static_cast<size_t>(y)]->setups;
-      const double weight = 1.0 / (static_cast<double>(n) * n * static_cast<double>(setups.size()));
+      const size_t poses = setups.size();
+      const bool interleaved = params.interleave_motion_samples && poses > 1;
+      const double weight =
+          1.0 / (static_cast<double>(n) * n * static_cast<double>(interleaved ? 1 : poses));
       for (int x = box.x; x < box.x + box.width; ++x) {
         double sum = 0;
+        // Interleaved: sample k of the pixel sees sub-pose (k + offset) mod poses, the offset
+        // varying from pixel to pixel so that no pattern lines up.
+        size_t pose_index = static_cast<size_t>(x * 7 + y * 13) % poses;
         cv::Vec2d ray_tl, ray_tr, ray_bl, ray_br;  // the pixel's corner rays
         if (distorted) {
           ray_tl = corner_rays_.at<cv::Vec2d>(y, x);
@@ -530,8 +545,13 @@ cv::Mat CubeRenderer::render_radiance(const Eigen::Isometry3d& T_C_B, const Rend
               rx = (x - 0.5 + ox - cx) / fx;
               ry = (y - 0.5 + oy - cy) / fy;
             }
-            for (const PoseSetup& setup : setups) {
-              sum += trace(setup, map, half_edge, rx, ry, bg[x], params);
+            if (interleaved) {
+              sum += trace(setups[pose_index], map, half_edge, rx, ry, bg[x], params);
+              pose_index = pose_index + 1 == poses ? 0 : pose_index + 1;
+            } else {
+              for (const PoseSetup& setup : setups) {
+                sum += trace(setup, map, half_edge, rx, ry, bg[x], params);
+              }
             }
           }
         }

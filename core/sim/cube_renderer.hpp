@@ -49,6 +49,12 @@ struct RenderParams {
   Eigen::Vector3d w_C_rad_s = Eigen::Vector3d::Zero();  // angular velocity, camera frame
   Eigen::Vector3d v_C_m_s = Eigen::Vector3d::Zero();    // linear velocity, camera frame
   int motion_samples = 8;
+  // false: every sub-pixel sample traces every sub-frame (the exact mean of motion_samples
+  // renders; supersample^2 x motion_samples rays per pixel). true: each sub-pixel sample traces
+  // one sub-frame in turn (supersample^2 rays per pixel, the time and the area sampled together,
+  // as a distribution ray tracer does): with motion_samples <= supersample^2 every pixel still
+  // sees every sub-frame, at a fraction of the cost; the blur's edges are a little noisier.
+  bool interleave_motion_samples = false;
   // Occluders: discs in the image (centre, radius in pixels) at this radiance, in front of all.
   struct Occluder {
     cv::Point2d centre_px;

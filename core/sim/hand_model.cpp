@@ -67,7 +67,13 @@ HandModel::Params HandModel::variant(uint64_t seed) {
   p.thumb_width_m = p.finger_width_m * rng.uniform(1.15, 1.3);
   p.fingers = 2 + std::min(2, static_cast<int>(rng.uniform01() * 3));
   p.skin_albedo = rng.uniform(0.15, 0.5);
-  p.thumb_side = static_cast<ThumbSide>(std::min(3, static_cast<int>(rng.uniform01() * 4)));
+  // Most holds pinch the cube between its side faces as the user looks at it; one in five has the
+  // fingers (or the thumb) over the face towards the camera.
+  const double side = rng.uniform01();
+  p.thumb_side = side < 0.4   ? ThumbSide::kRight
+                 : side < 0.8 ? ThumbSide::kLeft
+                 : side < 0.9 ? ThumbSide::kTowardsCamera
+                              : ThumbSide::kAwayFromCamera;
   p.seed = mix_seed(seed, 0x4a4e);
   return p;
 }

@@ -51,7 +51,8 @@ class HandModel {
   };
 
   // A hand drawn from `seed`: finger width uniform in 15-20 mm (the thumb 1.15-1.3 times that),
-  // 2-4 fingers on the face, skin albedo 0.15-0.5, any thumb side.
+  // 2-4 fingers on the face, skin albedo 0.15-0.5, the thumb to the right or left (80 %), towards
+  // or away from the camera (20 %: the fingers or the thumb over the face the camera sees first).
   static Params variant(uint64_t seed);
 
   // The cube's rotation group element nearest to putting G as a ThumbSide says, for the cube at
