@@ -137,7 +137,7 @@ CLI::Option* add_camera_profile_option(CLI::App& cmd, std::string& profile) {
   return cmd
       .add_option("--camera-profile", profile,
                   "What the simulated camera renders: " + sim::camera_profile_list() +
-                      " (docs/accuracy.md, \"Camera profiles\")")
+                      " (docs/configuration.md, \"Camera profiles\")")
       ->check(known)
       ->capture_default_str();
 }

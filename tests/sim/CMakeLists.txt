@@ -24,12 +24,13 @@ cubexr_add_test(cubexr_sim_cli_test
   LABELS unit)
 
 # The simulated camera (core/sim, cubexr_sim_camera): the webcam image pipeline, the gripping hand,
-# the rolling shutter and the named camera profiles.
+# the rolling shutter, interleaved motion sampling and the named camera profiles.
 cubexr_add_test(cubexr_sim_camera_test
   SOURCES
     camera_pipeline_test.cpp
     hand_model_test.cpp
     rolling_shutter_test.cpp
+    motion_sampling_test.cpp
     camera_profile_test.cpp
   LIBS cubexr_sim_camera
   LABELS unit)
