@@ -19,6 +19,7 @@
 namespace CLI {
 class App;
 class Validator;
+class Option;
 }  // namespace CLI
 
 namespace cubexr::protocol {
