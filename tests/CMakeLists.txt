@@ -16,6 +16,9 @@ function(cubexr_add_test name)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   cubexr_warnings(${name})
   cubexr_reuse_test_pch(${name})
+  # One compile per few test files: they share GoogleTest's, Eigen's and OpenCV's instantiations
+  # (docs/benchmarks.md "CI"). File-local names must differ across the files of one executable.
+  set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
   if(T_SERIAL)
     set(serial TRUE)
   else()
@@ -56,4 +59,10 @@ add_subdirectory(probe)
 add_subdirectory(e2e)
 add_subdirectory(puzzletime)
 add_subdirectory(studio)
-add_subdirectory(gui)
+# The window tests (tests/gui) drive the real binary's windows under Xvfb; the sanitizer presets
+# leave them out: the studio's and the game's code runs in-process under them (tests/studio,
+# tests/puzzletime), and the windows' X and Qt plumbing is not ours.
+option(CUBEXR_BUILD_WINDOW_TESTS "Build the window tests (tests/gui, Xvfb)" ON)
+if(CUBEXR_BUILD_WINDOW_TESTS)
+  add_subdirectory(gui)
+endif()

@@ -26,6 +26,7 @@ add_library(cubexr_tools STATIC
   cmd_studio.cpp
   cmd_view.cpp
   cmd_puzzletime.cpp
+  command_failure.cpp
   console.cpp
   interrupt.cpp
   stream_loop.cpp
@@ -38,6 +39,9 @@ target_link_libraries(cubexr_tools PUBLIC cubexr_sim_rig cubexr_studio cubexr_pu
   spdlog::spdlog JsonCpp::JsonCpp)
 target_compile_definitions(cubexr_tools PRIVATE CUBEXR_MANIFEST_DIR="${CUBEXR_ROOT}/manifest")
 cubexr_warnings(cubexr_tools)
+# One compile per few subcommands: they share CLI11, OpenCV and Eigen instantiations (a third of
+# the separate compiles' time, docs/benchmarks.md "CI").
+set_target_properties(cubexr_tools PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 7)
 
 add_executable(cubexr main.cpp)
 target_link_libraries(cubexr PRIVATE cubexr_tools)

@@ -46,6 +46,7 @@
 #include "core/protocol/device_id.hpp"
 #include "tools/calibration/force_calibration_run.hpp"
 #include "tools/calibration/text_format.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 #include "tools/interrupt.hpp"
 
@@ -71,17 +72,6 @@ struct CalibrateForceOptions {
   bool only_targets = false;
   double connect_timeout_s = 3.0;
 };
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr calibrate force: " << message << "\n";
-  throw CLI::RuntimeError(code);
-}
-
-// "A4:CF:12:F0:E1:D2" and "a4cf12f0e1d2" name the same file (as cmd_calibrate.cpp).
-std::string file_id(const std::string& device_id) {
-  const std::optional<uint64_t> id = protocol::parse_device_id(device_id);
-  return id ? protocol::format_device_id(*id) : device_id;
-}
 
 std::vector<int> selected_channels(const std::string& channel) {
   if (channel == "all") return {0, 1, 2};
@@ -261,7 +251,7 @@ void run(const CalibrateForceOptions& o) {
 
   std::filesystem::path out;
   try {
-    out = o.out.empty() ? imu::calibration_file_path(file_id(device_id))
+    out = o.out.empty() ? imu::calibration_file_path(protocol::canonical_device_id(device_id))
                         : std::filesystem::path(o.out);
   } catch (const std::exception& error) {
     fail(4, error.what());
@@ -276,7 +266,7 @@ void run(const CalibrateForceOptions& o) {
       fail(4, std::string(error.what()) + " (fix or remove it)");
     }
   }
-  if (!device_id.empty()) file.device_id = file_id(device_id);
+  if (!device_id.empty()) file.device_id = protocol::canonical_device_id(device_id);
 
   if (params.skip_missing_channels && run->readings().empty()) {
     fail(1, o.input + ": no readings of channels 0..2");
@@ -328,7 +318,7 @@ void register_calibrate_force(CLI::App& calibrate) {
   cmd->add_flag("--only-targets", o->only_targets, "Discover only at --target");
   cmd->add_option("--connect-timeout", o->connect_timeout_s, "Seconds to find and bind the device")
       ->capture_default_str();
-  cmd->callback([o] { run(*o); });
+  cmd->callback(command_callback("calibrate force", [o] { run(*o); }));
 }
 
 }  // namespace cubexr::tools

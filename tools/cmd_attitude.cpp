@@ -26,14 +26,13 @@
 #include "core/imu/filter_runner.hpp"
 #include "core/imu/imu_csv.hpp"
 #include "core/imu/sensor_delay.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 
 namespace cubexr::tools {
 namespace {
 
-constexpr int kExitNoSamples = 1;
 constexpr int kExitMostRowsRejected = 1;
-constexpr int kExitBadInput = 4;
 // Every filter's default max_dt_s (core/imu/mahony.hpp, madgwick.hpp, cubexr_filter.cpp).
 constexpr double kFilterMaxStep_s = 1.0;
 constexpr int kGapsListed = 5;
@@ -46,11 +45,6 @@ struct AttitudeOptions {
   std::string params_path;
   double sensor_delay_ms = 0.0;
 };
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr attitude: " << message << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 Json::Value read_params(const std::string& path) {
   std::ifstream in(path);
@@ -228,7 +222,7 @@ void register_attitude(CLI::App& app) {
                   "that far ahead (default: the cube's MPU-9250 at DLPF_CFG 1; 0: off)")
       ->check(CLI::Range(0.0, 100.0))
       ->capture_default_str();
-  cmd->callback([options] { run_attitude(*options); });
+  cmd->callback(command_callback("attitude", [options] { run_attitude(*options); }));
 }
 
 }  // namespace cubexr::tools

@@ -34,6 +34,7 @@
 #include "core/protocol/device_client.hpp"
 #include "core/protocol/device_id.hpp"
 #include "tools/calibration/imu_calibration_run.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 #include "tools/interrupt.hpp"
 
@@ -60,11 +61,6 @@ struct CalibrateOptions {
   bool only_targets = false;
   double connect_timeout_s = 3.0;
 };
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr calibrate: " << message << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 void progress_bar(const char* what, double fraction, const std::string& detail) {
   const int width = 30;
@@ -148,12 +144,6 @@ void record_live(const CalibrateOptions& options, std::string& device_id, ImuCal
   client->stop();
 }
 
-// "A4:CF:12:F0:E1:D2" and "a4cf12f0e1d2" name the same file.
-std::string file_id(const std::string& device_id) {
-  const std::optional<uint64_t> id = protocol::parse_device_id(device_id);
-  return id ? protocol::format_device_id(*id) : device_id;
-}
-
 std::filesystem::path default_plot_path(const std::filesystem::path& out,
                                         const std::string& sensor) {
   std::filesystem::path plot = out;
@@ -165,7 +155,7 @@ std::filesystem::path calibration_path(const CalibrateOptions& options,
                                        const std::string& device_id) {
   std::filesystem::path out;
   try {
-    out = options.out.empty() ? imu::calibration_file_path(file_id(device_id))
+    out = options.out.empty() ? imu::calibration_file_path(protocol::canonical_device_id(device_id))
                               : std::filesystem::path(options.out);
     imu::check_calibration_path(out);
   } catch (const std::exception& error) {
@@ -211,7 +201,7 @@ void run_calibrate(const CalibrateOptions& options) {
 
   const std::filesystem::path out = calibration_path(options, device_id);
   imu::ImuCalibration cal = existing_calibration(out);
-  if (!device_id.empty()) cal.device_id = file_id(device_id);
+  if (!device_id.empty()) cal.device_id = protocol::canonical_device_id(device_id);
   const std::filesystem::path plot = options.plot.empty() ? default_plot_path(out, options.sensor)
                                                           : std::filesystem::path(options.plot);
   calibration::Result result;
@@ -220,7 +210,7 @@ void run_calibrate(const CalibrateOptions& options) {
     if (!result.ok) fail(1, result.error);
     for (const std::string& line : result.lines) std::printf("%s\n", line.c_str());
     imu::save_calibration(out, cal);
-  } catch (const CLI::RuntimeError&) {
+  } catch (const CommandFailure&) {
     throw;
   } catch (const std::exception& error) {
     fail(4, error.what());
@@ -264,7 +254,7 @@ void register_calibrate(CLI::App& app) {
   cmd->add_flag("--only-targets", options->only_targets, "Discover only at --target");
   cmd->add_option("--connect-timeout", options->connect_timeout_s,
                   "Seconds to find and bind the device");
-  cmd->callback([options, cmd] {
+  cmd->callback(command_callback("calibrate", [options, cmd] {
     if (cmd->got_subcommand("camera") || cmd->got_subcommand("force")) return;
     if (options->sensor.empty()) {
       std::cerr << "cubexr calibrate: name a sensor (gyro, mag, accel) or the subcommand camera or "
@@ -272,7 +262,7 @@ void register_calibrate(CLI::App& app) {
       throw CLI::RuntimeError(4);
     }
     run_calibrate(*options);
-  });
+  }));
 }
 
 }  // namespace cubexr::tools

@@ -21,13 +21,11 @@
 #include "core/fusion/camera_stream_sim.hpp"
 #include "core/fusion/fusion_metrics.hpp"
 #include "core/imu/imu_csv.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 
 namespace cubexr::tools {
 namespace {
-
-constexpr int kExitNoFrames = 1;
-constexpr int kExitBadInput = 4;
 
 struct CamsimOptions {
   std::string reference_path;
@@ -48,11 +46,6 @@ struct CamsimOptions {
   double smear_noise = 0.1;
   uint64_t seed = 1;
 };
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr camsim: " << message << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 std::vector<double> parse_numbers(const std::string& option, const std::string& text, size_t count,
                                   const char* expected) {
@@ -166,8 +159,7 @@ void register_camsim(CLI::App& app) {
                   "Frames whose smear over the exposure exceeds this (px) are lost")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--distance-m", options->distance_m,
-                  "Camera-to-body distance for the smear (m)")
+  cmd->add_option("--distance-m", options->distance_m, "Camera-to-body distance for the smear (m)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--focal-px", options->focal_px, "Focal length for the smear (px)")
@@ -183,7 +175,7 @@ void register_camsim(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", options->seed, "Random seed (same seed, same stream)")
       ->capture_default_str();
-  cmd->callback([options] { run_camsim(*options); });
+  cmd->callback(command_callback("camsim", [options] { run_camsim(*options); }));
 }
 
 }  // namespace cubexr::tools

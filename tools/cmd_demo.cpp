@@ -32,6 +32,7 @@
 #include "core/plot/time_series_plot.hpp"
 #include "core/sim/grip_profile.hpp"
 #include "core/sim/motion.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 #include "tools/interrupt.hpp"
 #include "tools/probe/layer_run.hpp"
@@ -71,11 +72,6 @@ struct DemoOptions {
   std::string camera_profile = "webcam";  // the headline figures are those of real use
   bool json = false;
 };
-
-[[noreturn]] void fail(int code, const std::string& why) {
-  std::cerr << "cubexr demo: " << why << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 // The layer's configuration for the simulated cube (docs/configuration.md).
 Json::Value layer_config(const DemoOptions& o, const SimRig& rig, const fs::path& out) {
@@ -498,7 +494,7 @@ void register_demo(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "build", "installed"}))
       ->capture_default_str();
   cmd->add_flag("--json", o->json, "Print only a final JSON summary");
-  cmd->callback([o] { run_demo(*o); });
+  cmd->callback(command_callback("demo", [o] { run_demo(*o); }));
 }
 
 }  // namespace cubexr::tools

@@ -18,8 +18,8 @@
 #include <iostream>
 #include <map>
 #include <memory>
-#include <optional>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +27,7 @@
 #include "core/vision/cube_detector.hpp"
 #include "core/vision/cube_model.hpp"
 #include "core/vision/image_folder_source.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 #include "tools/pose_file.hpp"
 #include "tools/vision_inputs.hpp"
@@ -37,7 +38,6 @@ namespace {
 // Some images could not be used (unreadable, the wrong size, refused by OpenCV): their rows say
 // ok 0, the others are written.
 constexpr int kExitSomeImagesFailed = 1;
-constexpr int kExitBadInput = 4;
 
 struct DetectOptions {
   std::string intrinsics_path;
@@ -60,11 +60,6 @@ const char* path_name(vision::DetectionPath path) {
       break;
   }
   return "full_frame";
-}
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr detect: " << message << "\n";
-  throw CLI::RuntimeError(code);
 }
 
 // The images named on the command line, a folder standing for its images in name order.
@@ -242,7 +237,7 @@ void register_detect(CLI::App& app) {
                   "Images (any format OpenCV reads) or folders of images (*.png, *.jpg, *.jpeg, "
                   "*.bmp, in name order)")
       ->required();
-  cmd->callback([o] { run_detect(*o); });
+  cmd->callback(command_callback("detect", [o] { run_detect(*o); }));
 }
 
 }  // namespace cubexr::tools

@@ -26,14 +26,13 @@
 #include "core/fusion/offline_fusion.hpp"
 #include "core/fusion/pose_fusion.hpp"
 #include "core/imu/imu_csv.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 
 namespace cubexr::tools {
 namespace {
 
-constexpr int kExitNoSamples = 1;
 constexpr int kExitNoOverlap = 1;
-constexpr int kExitBadInput = 4;
 
 struct FuseOptions {
   std::string imu_path;
@@ -43,11 +42,6 @@ struct FuseOptions {
   std::string lever_arm;  // "X,Y,Z" (m); empty: unknown (estimated online from zero)
   bool stats = false;
 };
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr fuse: " << message << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 Json::Value stats_json(const fusion::OfflineFusionResult& result, const std::string& mode) {
   const fusion::FusionStats& s = result.stats;
@@ -189,7 +183,7 @@ void register_fuse(CLI::App& app) {
                   "is estimated online, starting from zero");
   cmd->add_flag("--stats", options->stats,
                 "Print the fusion's input counters as one JSON object on stdout");
-  cmd->callback([options] { run_fuse(*options); });
+  cmd->callback(command_callback("fuse", [options] { run_fuse(*options); }));
 }
 
 }  // namespace cubexr::tools

@@ -6,8 +6,6 @@
 // circle, the face outlines as thin dashed cut lines, labels in Helvetica; 1 pt = 1/72 in), or a
 // PNG rasterised at --dpi. Each face's label names the face, its marker id and the direction the
 // marker's top edge must point on the cube (CONVENTIONS.md orientation table).
-#include "tools/commands.hpp"
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <array>
@@ -28,17 +26,18 @@
 #include "core/vision/cube_model.hpp"
 #include "core/vision/marker_image.hpp"
 #include "core/vision/seed_marker.hpp"
+#include "tools/command_failure.hpp"
+#include "tools/commands.hpp"
 
 namespace cubexr::tools {
 namespace {
 
-constexpr int kExitBadInput = 4;
 constexpr double kPageWidthMm = 210.0, kPageHeightMm = 297.0;  // A4 portrait
 constexpr double kMarginMm = 12.0;
-constexpr double kTitleMm = 12.0;  // title lines above the faces
-constexpr double kLabelMm = 7.0;   // label below each face
-constexpr double kGapMm = 8.0;     // between faces
-constexpr double kRulerMm = 100.0; // scale check printed at the bottom of each page
+constexpr double kTitleMm = 12.0;   // title lines above the faces
+constexpr double kLabelMm = 7.0;    // label below each face
+constexpr double kGapMm = 8.0;      // between faces
+constexpr double kRulerMm = 100.0;  // scale check printed at the bottom of each page
 constexpr double kMmPerInch = 25.4;
 
 struct MarkersOptions {
@@ -46,11 +45,6 @@ struct MarkersOptions {
   std::string out_path;
   int dpi = 300;
 };
-
-[[noreturn]] void fail(const std::string& message) {
-  std::cerr << "cubexr markers: " << message << "\n";
-  throw CLI::RuntimeError(kExitBadInput);
-}
 
 struct Rect {
   double x = 0, y = 0, w = 0, h = 0;  // mm, top-left origin, y down
@@ -64,13 +58,13 @@ struct Text {
 
 // What is on a page, in mm.
 struct Page {
-  std::vector<Rect> black;            // filled black rectangles (marker cells)
+  std::vector<Rect> black;                 // filled black rectangles (marker cells)
   std::vector<std::array<Rect, 2>> bands;  // outer minus inner square, filled black (seed)
   struct Disc {
     double cx = 0, cy = 0, r = 0;
   };
-  std::vector<Disc> discs;            // filled black discs (seed orientation dot)
-  std::vector<Rect> cut_lines;        // dashed outlines
+  std::vector<Disc> discs;                   // filled black discs (seed orientation dot)
+  std::vector<Rect> cut_lines;               // dashed outlines
   std::vector<std::array<double, 4>> lines;  // thin solid lines x0 y0 x1 y1 (ruler)
   std::vector<Text> texts;
   struct MarkerBox {
@@ -96,11 +90,12 @@ void add_marker(Page& page, const vision::CubeModel& model, const vision::CubeFa
   if (model.family.kind == vision::MarkerKind::kSeed) {
     namespace sm = vision::seed_marker;
     const double unit = side / sm::kCells;
-    page.bands.push_back({Rect{x, y, side, side},
-                          Rect{x + sm::kInnerMin * unit, y + sm::kInnerMin * unit,
-                               (sm::kInnerMax - sm::kInnerMin) * unit,
-                               (sm::kInnerMax - sm::kInnerMin) * unit}});
-    page.discs.push_back({x + sm::kDotCentre * unit, y + sm::kDotCentre * unit, sm::kDotRadius * unit});
+    page.bands.push_back(
+        {Rect{x, y, side, side},
+         Rect{x + sm::kInnerMin * unit, y + sm::kInnerMin * unit,
+              (sm::kInnerMax - sm::kInnerMin) * unit, (sm::kInnerMax - sm::kInnerMin) * unit}});
+    page.discs.push_back(
+        {x + sm::kDotCentre * unit, y + sm::kDotCentre * unit, sm::kDotRadius * unit});
     for (size_t bit = 0; bit < sm::kBitCentres.size(); ++bit) {
       if (((face.marker_id >> bit) & 1) == 0) continue;
       const auto& c = sm::kBitCentres[bit];
@@ -178,7 +173,9 @@ std::vector<Page> layout(const vision::CubeModel& model) {
 
 // ---- PDF ----
 
-double pt(double mm) { return mm * 72.0 / kMmPerInch; }
+double pt(double mm) {
+  return mm * 72.0 / kMmPerInch;
+}
 
 std::string pdf_escape(const std::string& text) {
   std::string out;
@@ -211,10 +208,14 @@ std::string pdf_content(const Page& page) {
   for (const Page::Disc& d : page.discs) {
     const double cx = pt(d.cx), cy = H - pt(d.cy), r = pt(d.r), k = kKappa * r;
     s << cx + r << ' ' << cy << " m\n";
-    s << cx + r << ' ' << cy + k << ' ' << cx + k << ' ' << cy + r << ' ' << cx << ' ' << cy + r << " c\n";
-    s << cx - k << ' ' << cy + r << ' ' << cx - r << ' ' << cy + k << ' ' << cx - r << ' ' << cy << " c\n";
-    s << cx - r << ' ' << cy - k << ' ' << cx - k << ' ' << cy - r << ' ' << cx << ' ' << cy - r << " c\n";
-    s << cx + k << ' ' << cy - r << ' ' << cx + r << ' ' << cy - k << ' ' << cx + r << ' ' << cy << " c\n";
+    s << cx + r << ' ' << cy + k << ' ' << cx + k << ' ' << cy + r << ' ' << cx << ' ' << cy + r
+      << " c\n";
+    s << cx - k << ' ' << cy + r << ' ' << cx - r << ' ' << cy + k << ' ' << cx - r << ' ' << cy
+      << " c\n";
+    s << cx - r << ' ' << cy - k << ' ' << cx - k << ' ' << cy - r << ' ' << cx << ' ' << cy - r
+      << " c\n";
+    s << cx + k << ' ' << cy - r << ' ' << cx + r << ' ' << cy - k << ' ' << cx + r << ' ' << cy
+      << " c\n";
     s << "f\n";
   }
   s << "0.4 G 0.3 w [3 2] 0 d\n";
@@ -240,7 +241,8 @@ std::string pdf_document(const std::vector<Page>& pages) {
   objects.push_back("<< /Type /Catalog /Pages 2 0 R >>");
   objects.push_back("<< /Type /Pages /Kids [ " + kids + "] /Count " + std::to_string(pages.size()) +
                     " >>");
-  objects.push_back("<< /Type /Font /Subtype /Type1 /BaseFont /Helvetica /Encoding /WinAnsiEncoding >>");
+  objects.push_back(
+      "<< /Type /Font /Subtype /Type1 /BaseFont /Helvetica /Encoding /WinAnsiEncoding >>");
   char media[64];
   std::snprintf(media, sizeof media, "[0 0 %.3f %.3f]", pt(kPageWidthMm), pt(kPageHeightMm));
   for (size_t i = 0; i < pages.size(); ++i) {
@@ -264,8 +266,8 @@ std::string pdf_document(const std::vector<Page>& pages) {
     std::snprintf(entry, sizeof entry, "%010zu 00000 n \n", offset);  // 20 bytes each
     pdf += entry;
   }
-  pdf += "trailer\n<< /Size " + std::to_string(objects.size() + 1) + " /Root 1 0 R >>\nstartxref\n" +
-         std::to_string(xref) + "\n%%EOF\n";
+  pdf += "trailer\n<< /Size " + std::to_string(objects.size() + 1) +
+         " /Root 1 0 R >>\nstartxref\n" + std::to_string(xref) + "\n%%EOF\n";
   return pdf;
 }
 
@@ -290,7 +292,8 @@ cv::Mat rasterise(const vision::CubeModel& model, const Page& page, int dpi) {
   const int thin = std::max(1, px(0.15));
   const double dash = 3.0 * kMmPerInch / 72.0, gap = 2.0 * kMmPerInch / 72.0;  // as in the PDF
   for (const Rect& r : page.cut_lines) {
-    const cv::Point2d corners[4] = {{r.x, r.y}, {r.x + r.w, r.y}, {r.x + r.w, r.y + r.h}, {r.x, r.y + r.h}};
+    const cv::Point2d corners[4] = {
+        {r.x, r.y}, {r.x + r.w, r.y}, {r.x + r.w, r.y + r.h}, {r.x, r.y + r.h}};
     for (int s = 0; s < 4; ++s) {
       const cv::Point2d a = corners[s], b = corners[(s + 1) % 4];
       const double length = cv::norm(b - a);
@@ -303,13 +306,15 @@ cv::Mat rasterise(const vision::CubeModel& model, const Page& page, int dpi) {
     }
   }
   for (const auto& l : page.lines) {
-    cv::line(sheet, cv::Point(px(l[0]), px(l[1])), cv::Point(px(l[2]), px(l[3])), cv::Scalar(0), thin);
+    cv::line(sheet, cv::Point(px(l[0]), px(l[1])), cv::Point(px(l[2]), px(l[3])), cv::Scalar(0),
+             thin);
   }
   for (const Text& t : page.texts) {
     // Hershey simplex at scale 1 has a cap height of about 22 px; sized to the point size.
     const double cap_px = 0.7 * t.size_pt * kMmPerInch / 72.0 * k;
     cv::putText(sheet, t.text, cv::Point(px(t.x), px(t.y)), cv::FONT_HERSHEY_SIMPLEX, cap_px / 22.0,
-                cv::Scalar(0), std::max(1, static_cast<int>(std::lround(cap_px / 10))), cv::LINE_AA);
+                cv::Scalar(0), std::max(1, static_cast<int>(std::lround(cap_px / 10))),
+                cv::LINE_AA);
   }
   return sheet;
 }
@@ -346,7 +351,8 @@ void run_markers(const MarkersOptions& o) {
   for (size_t i = 0; i < pages.size(); ++i) {
     std::filesystem::path path = o.out_path;
     if (pages.size() > 1) {
-      path.replace_filename(path.stem().string() + "-" + std::to_string(i + 1) + path.extension().string());
+      path.replace_filename(path.stem().string() + "-" + std::to_string(i + 1) +
+                            path.extension().string());
     }
     bool ok = false;
     try {
@@ -371,7 +377,7 @@ void register_markers(CLI::App& app) {
   cmd->add_option("--dpi", options->dpi, "PNG resolution, dots per inch")
       ->check(CLI::Range(50, 2400))
       ->capture_default_str();
-  cmd->callback([options] { run_markers(*options); });
+  cmd->callback(command_callback("markers", [options] { run_markers(*options); }));
 }
 
 }  // namespace cubexr::tools

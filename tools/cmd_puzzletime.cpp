@@ -42,6 +42,7 @@
 
 #include "core/protocol/host_clock.hpp"
 #include "core/sim/motion.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 #include "tools/interrupt.hpp"
 #include "tools/probe/layer_run.hpp"
@@ -68,7 +69,6 @@ using puzzletime::Phase;
 
 constexpr int kExitNotCompleted = 1;
 constexpr int kExitInputFailed = 2;
-constexpr int kExitBadInput = 4;
 constexpr const char* kWindowTitle = "cubexr puzzletime";
 
 // Where and how the simulated player holds the cube: the named motions' spot in the simulation's
@@ -113,11 +113,6 @@ struct ScriptOptions {
   // Long enough to start `cubexr puzzletime` after `cubexr sim` by hand.
   double lead_in_s = 8.0;
 };
-
-[[noreturn]] void fail(int code, const std::string& why) {
-  std::cerr << "cubexr puzzletime: " << why << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 std::vector<Level> load_levels_or_fail(const std::string& path) {
   try {
@@ -575,11 +570,11 @@ void register_puzzletime(CLI::App& app) {
                    "The cube rests this long before its start grip (start PuzzleTime meanwhile)")
       ->check(CLI::Range(1.0, 600.0))
       ->capture_default_str();
-  script->callback([s] { run_script(*s); });
-  cmd->callback([o, cmd] {
+  script->callback(command_callback("puzzletime", [s] { run_script(*s); }));
+  cmd->callback(command_callback("puzzletime", [o, cmd] {
     if (cmd->got_subcommand("script")) return;
     run_puzzletime(*o);
-  });
+  }));
 }
 
 }  // namespace cubexr::tools

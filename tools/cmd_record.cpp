@@ -32,6 +32,7 @@
 #include "core/tracker/session_recorder.hpp"
 #include "core/tracker/tracker.hpp"
 #include "firmware/host/simulated_device.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 #include "tools/interrupt.hpp"
 #include "tools/sim_rig/sim_camera_server.hpp"
@@ -39,10 +40,6 @@
 
 namespace cubexr::tools {
 namespace {
-
-constexpr int kExitNoSamples = 1;
-constexpr int kExitNoDevice = 2;
-constexpr int kExitBadInput = 4;
 
 struct RecordOptions {
   std::string device;
@@ -65,11 +62,6 @@ struct RecordOptions {
   double camera_fps = 30.0;
   std::string camera_profile = "ideal";  // a dataset's camera; webcam for a realistic one
 };
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr record: " << message << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 // The simulated cube and its rendered camera, in this process.
 struct Simulation {
@@ -344,7 +336,7 @@ void register_record(CLI::App& app) {
       ->check(CLI::Range(1.0, 120.0))
       ->capture_default_str();
   add_camera_profile_option(*cmd, o->camera_profile);
-  cmd->callback([o] { run_record(*o); });
+  cmd->callback(command_callback("record", [o] { run_record(*o); }));
 }
 
 }  // namespace cubexr::tools

@@ -1,8 +1,9 @@
 // `cubexr register-camera`: the camera's registration T_S_C in the XR reference space from a few
-// places where the cube was held against a tracked controller (core/tracker/camera_registration.hpp),
-// printed and optionally written into the configuration.
+// places where the cube was held against a tracked controller
+// (core/tracker/camera_registration.hpp), printed and optionally written into the configuration.
 //
-//   cubexr register-camera --pairs PAIRS.csv [--offset X,Y,Z] [--config CONFIG.json --write] [--json]
+//   cubexr register-camera --pairs PAIRS.csv [--offset X,Y,Z] [--config CONFIG.json --write]
+//   [--json]
 //
 // PAIRS.csv: a header line, then one row per place; blank lines and lines starting with '#' are
 // skipped. Columns, in any order:
@@ -53,13 +54,13 @@
 
 #include "core/imu/csv_fields.hpp"
 #include "core/tracker/camera_registration.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 
 namespace cubexr::tools {
 namespace {
 
 constexpr int kExitNoRegistration = 1;
-constexpr int kExitBadInput = 4;
 // Above this RMS residual the registration is suspect: the tracker and a runtime's controller
 // are each good to a few millimetres when the cube is held still against the controller.
 constexpr double kWarnRmsM = 0.005;
@@ -70,7 +71,8 @@ constexpr std::array<const char*, 6> kPositionColumns = {"p_C_x", "p_C_y", "p_C_
                                                          "p_S_x", "p_S_y", "p_S_z"};
 constexpr std::array<const char*, 4> kOrientationColumns = {"q_S_G_w", "q_S_G_x", "q_S_G_y",
                                                             "q_S_G_z"};
-constexpr const char* kHeader = "p_C_x,p_C_y,p_C_z,p_S_x,p_S_y,p_S_z[,q_S_G_w,q_S_G_x,q_S_G_y,q_S_G_z]";
+constexpr const char* kHeader =
+    "p_C_x,p_C_y,p_C_z,p_S_x,p_S_y,p_S_z[,q_S_G_w,q_S_G_x,q_S_G_y,q_S_G_z]";
 
 struct RegisterCameraOptions {
   std::string pairs_path;
@@ -79,11 +81,6 @@ struct RegisterCameraOptions {
   bool write = false;
   bool json = false;
 };
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr register-camera: " << message << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 struct PairsFile {
   std::vector<tracker::RegistrationPair> pairs;
@@ -114,8 +111,8 @@ std::map<std::string, size_t, std::less<>> read_header(const std::vector<std::st
   }
   for (const char* name : kPositionColumns) {
     if (columns.count(name) == 0) {
-      imu::fail_csv(path, line, std::string("header: no column '") + name + "' (expected " +
-                                    kHeader + ")");
+      imu::fail_csv(path, line,
+                    std::string("header: no column '") + name + "' (expected " + kHeader + ")");
     }
   }
   size_t orientation = 0;
@@ -123,8 +120,9 @@ std::map<std::string, size_t, std::less<>> read_header(const std::vector<std::st
   if (orientation != 0 && orientation != kOrientationColumns.size()) {
     for (const char* name : kOrientationColumns) {
       if (columns.count(name) == 0) {
-        imu::fail_csv(path, line, std::string("header: no column '") + name +
-                                      "' (the orientation needs all of q_S_G_w,q_S_G_x,q_S_G_y,q_S_G_z)");
+        imu::fail_csv(path, line,
+                      std::string("header: no column '") + name +
+                          "' (the orientation needs all of q_S_G_w,q_S_G_x,q_S_G_y,q_S_G_z)");
       }
     }
   }
@@ -154,13 +152,13 @@ PairsFile read_pairs(const std::string& path, const std::optional<Eigen::Vector3
         continue;
       }
       if (fields.size() != columns.size()) {
-        imu::fail_csv(path, line_no, "expected " + std::to_string(columns.size()) +
-                                         " fields (as in the header), got " +
-                                         std::to_string(fields.size()));
+        imu::fail_csv(path, line_no,
+                      "expected " + std::to_string(columns.size()) +
+                          " fields (as in the header), got " + std::to_string(fields.size()));
       }
       const auto number = [&](const char* column) {
-        const double value = imu::parse_csv_number(fields[columns.find(column)->second], path,
-                                                   line_no, column);
+        const double value =
+            imu::parse_csv_number(fields[columns.find(column)->second], path, line_no, column);
         if (!std::isfinite(value)) {
           imu::fail_csv(path, line_no, std::string("column '") + column + "': not a finite number");
         }
@@ -220,7 +218,8 @@ Json::Value read_config(const std::string& path) {
   if (!root.isObject()) fail(kExitBadInput, path + ": expected a JSON object at the top level");
   if (root.isMember("registration")) {
     const Json::Value& registration = root["registration"];
-    if (!registration.isObject()) fail(kExitBadInput, path + ": key 'registration': expected an object");
+    if (!registration.isObject())
+      fail(kExitBadInput, path + ": key 'registration': expected an object");
     if (registration.isMember("reference_space") && !registration["reference_space"].isString()) {
       fail(kExitBadInput, path + ": key 'registration.reference_space': expected a string");
     }
@@ -351,7 +350,8 @@ void run_register_camera(const RegisterCameraOptions& o) {
   } else {
     std::cout << "T_S_C " << write_json(T_S_C, "", 6, "decimal") << "\n";
     char line[160];
-    std::snprintf(line, sizeof line, "rms %.1f mm, max %.1f mm over %zu of %zu pairs (spread %.0f mm)\n",
+    std::snprintf(line, sizeof line,
+                  "rms %.1f mm, max %.1f mm over %zu of %zu pairs (spread %.0f mm)\n",
                   r.rms_m * 1e3, r.max_m * 1e3, r.pairs_used, file.pairs.size(), r.spread_m * 1e3);
     std::cout << line;
     for (const size_t i : r.rejected) {
@@ -381,14 +381,15 @@ void run_register_camera(const RegisterCameraOptions& o) {
 
 void register_register_camera(CLI::App& app) {
   auto o = std::make_shared<RegisterCameraOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "register-camera",
-      "Register the camera in the XR space (T_S_C) from places where the cube touched a tracked controller");
+  CLI::App* cmd = app.add_subcommand("register-camera",
+                                     "Register the camera in the XR space (T_S_C) from places "
+                                     "where the cube touched a tracked controller");
   cmd->add_option("--pairs", o->pairs_path,
                   "CSV: p_C_x,p_C_y,p_C_z,p_S_x,p_S_y,p_S_z[,q_S_G_w,q_S_G_x,q_S_G_y,q_S_G_z]")
       ->required();
-  cmd->add_option("--offset", o->offset,
-                  "x,y,z: the cube's centre in the controller's grip frame, m (needs the q_S_G columns)");
+  cmd->add_option(
+      "--offset", o->offset,
+      "x,y,z: the cube's centre in the controller's grip frame, m (needs the q_S_G columns)");
   CLI::Option* config =
       cmd->add_option("--config", o->config_path, "Configuration JSON to store the result in");
   CLI::Option* write =
@@ -396,10 +397,10 @@ void register_register_camera(CLI::App& app) {
   write->needs(config);
   config->needs(write);
   cmd->add_flag("--json", o->json, "Print the result as one JSON object");
-  cmd->callback([o] {
+  cmd->callback(command_callback("register-camera", [o] {
     keep_stdout_for_data();
     run_register_camera(*o);
-  });
+  }));
 }
 
 }  // namespace cubexr::tools

@@ -1,7 +1,5 @@
 // `cubexr render`: renders the cube model at each pose of a CSV file (tools/cmd_render.hpp).
 // Every row is checked before anything is rendered, so a malformed file writes no images.
-#include "tools/commands.hpp"
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
@@ -18,12 +16,12 @@
 #include "core/sim/cube_renderer.hpp"
 #include "core/vision/camera_model.hpp"
 #include "core/vision/cube_model.hpp"
+#include "tools/command_failure.hpp"
+#include "tools/commands.hpp"
 #include "tools/pose_file.hpp"
 
 namespace cubexr::tools {
 namespace {
-
-constexpr int kExitBadInput = 4;
 
 struct RenderOptions {
   std::string intrinsics_path;
@@ -36,11 +34,6 @@ struct RenderOptions {
   double gamma = 2.2;
   uint64_t seed = 1;
 };
-
-[[noreturn]] void fail(const std::string& message) {
-  std::cerr << "cubexr render: " << message << "\n";
-  throw CLI::RuntimeError(kExitBadInput);
-}
 
 void run_render(const RenderOptions& o) {
   vision::CameraIntrinsics intrinsics;
@@ -109,8 +102,7 @@ void register_render(CLI::App& app) {
   cmd->add_option("--intrinsics", options->intrinsics_path, "Camera intrinsics (OpenCV YAML)")
       ->required();
   cmd->add_option("--cube", options->cube_path, "Cube model (JSON)")->required();
-  cmd->add_option("--poses", options->poses_path,
-                  "CSV: image,px,py,pz,qw,qx,qy,qz (T_C_B, metres)")
+  cmd->add_option("--poses", options->poses_path, "CSV: image,px,py,pz,qw,qx,qy,qz (T_C_B, metres)")
       ->required();
   cmd->add_option("--out", options->out_dir, "Directory for the PNG images")->required();
   cmd->add_option("--supersample", options->supersample, "Samples per pixel per axis")
@@ -128,7 +120,7 @@ void register_render(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", options->seed, "Noise seed (image i uses seed + i)")
       ->capture_default_str();
-  cmd->callback([options] { run_render(*options); });
+  cmd->callback(command_callback("render", [options] { run_render(*options); }));
 }
 
 }  // namespace cubexr::tools

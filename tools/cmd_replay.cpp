@@ -20,13 +20,11 @@
 
 #include "core/fusion/pose_fusion.hpp"
 #include "core/tracker/session_replay.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 
 namespace cubexr::tools {
 namespace {
-
-constexpr int kExitNoSamples = 1;
-constexpr int kExitBadInput = 4;
 
 struct ReplayOptionsCli {
   std::string session;
@@ -35,11 +33,6 @@ struct ReplayOptionsCli {
   bool redetect = false;
   bool stats = false;
 };
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr replay: " << message << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 Json::Value stats_json(const tracker::ReplayResult& r, const std::string& mode) {
   const tracker::TrackerStats& s = r.stats;
@@ -107,8 +100,10 @@ void run_replay(const ReplayOptionsCli& o) {
     fail(kExitBadInput, e.what());
   }
   flush();
-  if (std::fclose(out) != 0 || write_failed) fail(kExitBadInput, "--output '" + o.output + "': write failed");
-  for (const std::string& warning : result.warnings) std::cerr << "cubexr replay: warning: " << warning << "\n";
+  if (std::fclose(out) != 0 || write_failed)
+    fail(kExitBadInput, "--output '" + o.output + "': write failed");
+  for (const std::string& warning : result.warnings)
+    std::cerr << "cubexr replay: warning: " << warning << "\n";
   if (result.imu_samples == 0) fail(kExitNoSamples, o.session + ": the session has no IMU sample");
   if (o.stats) {
     Json::StreamWriterBuilder writer;
@@ -123,14 +118,16 @@ void run_replay(const ReplayOptionsCli& o) {
 void register_replay(CLI::App& app) {
   auto o = std::make_shared<ReplayOptionsCli>();
   CLI::App* cmd = app.add_subcommand(
-      "replay", "Run a recorded session through the tracker again (deterministic) and write its poses");
+      "replay",
+      "Run a recorded session through the tracker again (deterministic) and write its poses");
   cmd->add_option("--session", o->session, "Session directory (cubexr record)")->required();
   cmd->add_option("--output", o->output, "Poses CSV, one row per IMU sample")->required();
   cmd->add_option("--mode", o->mode, "Fusion mode (default: the session's)")
       ->check(CLI::IsMember(fusion::fusion_mode_names()));
-  cmd->add_flag("--redetect", o->redetect, "Measure the saved frames again instead of the recorded detections");
+  cmd->add_flag("--redetect", o->redetect,
+                "Measure the saved frames again instead of the recorded detections");
   cmd->add_flag("--stats", o->stats, "Print the replay's counters as JSON on stdout");
-  cmd->callback([o] { run_replay(*o); });
+  cmd->callback(command_callback("replay", [o] { run_replay(*o); }));
 }
 
 }  // namespace cubexr::tools

@@ -26,6 +26,7 @@
 
 #include "core/fusion/pose_fusion.hpp"
 #include "core/vision/camera_calibration.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 #include "tools/interrupt.hpp"
 #include "tools/studio/studio_app.hpp"
@@ -37,8 +38,6 @@
 namespace cubexr::tools {
 namespace {
 
-constexpr int kExitNoDevice = 2;
-constexpr int kExitBadInput = 4;
 constexpr const char* kWindow = "cubexr studio";
 
 struct StudioOptions {
@@ -66,11 +65,6 @@ struct StudioOptions {
   int height = 900;
   double connect_timeout_s = 10.0;
 };
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr studio: " << message << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 void on_mouse(int event, int x, int y, int /*flags*/, void* user) {
   if (event != cv::EVENT_LBUTTONDOWN) return;
@@ -234,7 +228,7 @@ void register_studio(CLI::App& app) {
                   "Give up when no sample arrived by then (s)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->callback([o] { run_studio(*o); });
+  cmd->callback(command_callback("studio", [o] { run_studio(*o); }));
 }
 
 }  // namespace cubexr::tools

@@ -17,6 +17,7 @@
 #include "core/vision/cube_model.hpp"
 #include "core/vision/detection_overlay.hpp"
 #include "core/vision/frame_source.hpp"
+#include "tools/command_failure.hpp"
 #include "tools/commands.hpp"
 #include "tools/interrupt.hpp"
 #include "tools/vision_inputs.hpp"
@@ -28,9 +29,7 @@
 namespace cubexr::tools {
 namespace {
 
-constexpr int kExitNoFrames = 1;
 constexpr int kExitDeviceMissing = 2;
-constexpr int kExitBadInput = 4;
 
 struct ViewOptions {
   std::string camera = "/dev/video0";
@@ -41,11 +40,6 @@ struct ViewOptions {
   bool no_window = false;
   double gamma = 2.2;
 };
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::cerr << "cubexr view: " << message << "\n";
-  throw CLI::RuntimeError(code);
-}
 
 // "folder:shots (3 images) shot_002.png", "v4l2:/dev/video0 ... #41": which frame failed.
 std::string frame_name(const vision::FrameSource& source, const vision::Frame& frame) {
@@ -132,7 +126,7 @@ void register_view(CLI::App& app) {
   cmd->add_option("--gamma", o->gamma, "The camera's display gamma (1: linear)")
       ->check(CLI::Range(0.2, 5.0))
       ->capture_default_str();
-  cmd->callback([o] { run_view(*o); });
+  cmd->callback(command_callback("view", [o] { run_view(*o); }));
 }
 
 }  // namespace cubexr::tools

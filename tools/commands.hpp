@@ -1,11 +1,8 @@
 // The subcommands of the `cubexr` command line. Each register_* adds its subcommand, options and
 // callback to the application; main() calls them and runs CLI11_PARSE. A failing command prints its
-// reason on stderr and throws CLI::RuntimeError(code), which CLI11_PARSE turns into the process
-// exit code.
-//
-// Exit codes: 0 success; 1 nothing found (discover) or no samples received (stream);
-// 2 device not found / not answering; 3 device bound to another host; 4 bad arguments or
-// socket errors.
+// reason on stderr and throws CLI::RuntimeError(code) (tools/command_failure.hpp), which
+// CLI11_PARSE turns into the process exit code (the codes below; a command may name more of its
+// own).
 #pragma once
 
 #include <cstdint>
@@ -27,6 +24,13 @@ class DeviceClient;
 }  // namespace cubexr::protocol
 
 namespace cubexr::tools {
+
+// Exit codes shared by the subcommands (0 is success).
+inline constexpr int kExitNoSamples = 1;    // nothing received or read: no samples, nothing found
+inline constexpr int kExitNoFrames = 1;     // no camera frame (or none with the cube)
+inline constexpr int kExitNoDevice = 2;     // the device is not found or not answering
+inline constexpr int kExitDeviceBound = 3;  // the device is bound to another host
+inline constexpr int kExitBadInput = 4;     // bad arguments or files, socket errors
 
 // cubexr sim [--id ID] [--port P] [--bind IP] [--motion NAME] [--seed N] [--rate HZ]
 //            [--grip NAME] [--count N] [--seconds S] [--imu-missing] [--mag-missing]

@@ -31,6 +31,11 @@ std::optional<uint64_t> parse_device_id(std::string_view text) {
   return value;
 }
 
+std::string canonical_device_id(std::string_view text) {
+  const std::optional<uint64_t> id = parse_device_id(text);
+  return id ? format_device_id(*id) : std::string(text);
+}
+
 char category_letter(wire::Category category) {
   switch (category) {
     case wire::Category::kInstrumentedObject:

@@ -14,6 +14,9 @@ namespace cubexr::protocol {
 std::string format_device_id(uint64_t device_id);
 // Accepts "a4cf12f0e1d2", "A4:CF:12:F0:E1:D2", "a4-cf-12-f0-e1-d2" and "0xa4cf12f0e1d2".
 std::optional<uint64_t> parse_device_id(std::string_view text);
+// The one spelling of an id, for file names: "A4:CF:12:F0:E1:D2" and "a4cf12f0e1d2" name the same
+// file. Text that is not an id (a HOST:PORT) comes back as it is.
+std::string canonical_device_id(std::string_view text);
 
 // Seed Table 3.1 letters: C, H, S, G ('?' for an unknown value).
 char category_letter(wire::Category category);

@@ -15,19 +15,16 @@
 #include "tests/e2e/e2e_fixture.hpp"
 #include "tests/support/shell.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/time_scale.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using cubexr::e2e::e2e_camera_profile;
 using cubexr::test::run_shell;
 using cubexr::test::sh_quote;
-using cubexr::e2e::e2e_camera_profile;
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
+using cubexr::test::kSanitized;
 
 // The demo's defaults (a 640x360 camera), shorter.
 std::string demo_command(const fs::path& out, const std::string& extra) {

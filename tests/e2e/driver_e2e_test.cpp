@@ -29,28 +29,15 @@ namespace cubexr::e2e {
 namespace {
 
 using namespace std::chrono_literals;
-constexpr double kRadToDeg = 180.0 / M_PI;
 
 // Sanitizer builds run the renderer, the detector and the tracker inside the probe several times
 // slower (camera frames at a few per second under TSan, too few for the world alignment at
 // rest): the tests whose subject is real-time accuracy are the release build's; the others run
 // everywhere, with a wider margin on timing.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
+using cubexr::test::kSanitized;
 constexpr double kSlack = kSanitized ? 1.0 : 0.0;
 constexpr const char* kAccuracySkip =
     "real-time accuracy (camera, tracker and probe in step) is judged in the release build";
-
-// The layer's default registration (docs/configuration.md): 1 m up, 1 m in front, looking back.
-Eigen::Isometry3d default_T_S_C() {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::Quaterniond(0, 0, 0, 1).toRotationMatrix();
-  T.translation() = Eigen::Vector3d(0.0, 1.0, -1.0);
-  return T;
-}
 
 // The "true" registration of the second run: the camera somewhere else, turned 25° about the
 // stage's up axis and tilted 10° down, as a user's camera on a shelf.

@@ -15,6 +15,13 @@ namespace cubexr::e2e {
 
 namespace fs = std::filesystem;
 
+Eigen::Isometry3d default_T_S_C() {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(0, 0, 0, 1).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.0, 1.0, -1.0);
+  return T;
+}
+
 Json::Value pose_to_json(const Eigen::Isometry3d& T) {
   Json::Value v(Json::objectValue);
   Eigen::Quaterniond q(T.rotation());

@@ -38,6 +38,11 @@ using cubexr::tools::probe::ProbeResult;
 using cubexr::tools::probe::ProbeRow;
 
 // {"p": [x, y, z], "q": [w, x, y, z]} <-> Isometry3d.
+inline constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+// The layer's default registration (docs/configuration.md): 1 m up, 1 m in front, looking back.
+Eigen::Isometry3d default_T_S_C();
+
 Json::Value pose_to_json(const Eigen::Isometry3d& T);
 Eigen::Isometry3d pose_from_json(const Json::Value& v);
 

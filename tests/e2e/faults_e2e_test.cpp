@@ -32,11 +32,7 @@ using namespace std::chrono_literals;
 
 // Under the sanitizers the probe measures a few frames a second, too few for the world
 // alignment at rest (driver_e2e_test.cpp): the camera's return cannot be judged there.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
+using cubexr::test::kSanitized;
 
 // A row's t_host_s is the display time xrWaitFrame predicted, one 90 Hz frame after the read.
 constexpr double kFramePeriodS = 1.0 / 90.0;
@@ -55,13 +51,6 @@ size_t count_of(const std::string& text, const std::string& what) {
   size_t n = 0;
   for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
   return n;
-}
-
-Eigen::Isometry3d default_T_S_C() {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::Quaterniond(0, 0, 0, 1).toRotationMatrix();
-  T.translation() = Eigen::Vector3d(0.0, 1.0, -1.0);
-  return T;
 }
 
 struct Outage {
@@ -175,7 +164,8 @@ TEST_F(DriverE2eTest, AnotherCubeAtTheConfiguredCubesAddressIsNotBound) {
   sim.reset();
   const double t_back = now_s();  // before: the cube may be bound while the rig is being built
   sim = std::make_unique<tools::SimRig>(params);
-  const ProbeResult r = probe->wait(40s + std::chrono::seconds(static_cast<int>(test::scaled(10.0))));
+  const ProbeResult r =
+      probe->wait(40s + std::chrono::seconds(static_cast<int>(test::scaled(10.0))));
   ASSERT_EQ(r.exit_code, 0) << describe(r);
 
   EXPECT_EQ(other_state, wire::SessionState::kUnbound) << "the layer bound the other cube";

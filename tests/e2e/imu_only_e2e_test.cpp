@@ -21,8 +21,6 @@
 namespace cubexr::e2e {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
-
 // W's z is S's y and W's y is S's -z: -90° about x.
 const Eigen::Quaterniond kQ_S_W(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()));
 
@@ -33,7 +31,7 @@ struct ImuOnlyStats {
   double worst_position_mm = 0;
 };
 
-bool from_cube(const ProbeRow& row) {
+bool cube_orientation_row(const ProbeRow& row) {
   return row.profile.value_or("") == kCubeProfile && row.has_q;
 }
 
@@ -41,7 +39,7 @@ bool from_cube(const ProbeRow& row) {
 ImuOnlyStats compare_with_truth(const ProbeResult& r, const tools::SimRig& sim,
                                 const Eigen::Vector3d& p_S_expected) {
   ImuOnlyStats s;
-  const auto first = std::find_if(r.rows.begin(), r.rows.end(), from_cube);
+  const auto first = std::find_if(r.rows.begin(), r.rows.end(), cube_orientation_row);
   if (first == r.rows.end()) return s;
   // The tracker's start is before the first row; the cube lay still then.
   EXPECT_EQ(sim.rate_rad_s(to_ns(first->t_host_s)), 0.0) << "the first row is not at rest";
@@ -49,7 +47,7 @@ ImuOnlyStats compare_with_truth(const ProbeResult& r, const tools::SimRig& sim,
   const Eigen::Quaterniond q_W_Wsim = tracker::heading_about_z(q_Wsim_B_start).conjugate();
   double sum_tilt2 = 0, sum2 = 0;
   for (auto row = first; row != r.rows.end(); ++row) {
-    if (!from_cube(*row)) continue;
+    if (!cube_orientation_row(*row)) continue;
     EXPECT_TRUE(row->orientation_valid && row->orientation_tracked) << row->t_host_s;
     EXPECT_TRUE(row->position_valid) << row->t_host_s;
     EXPECT_FALSE(row->position_tracked) << row->t_host_s;

@@ -14,6 +14,7 @@
 #include "core/fusion/offline_fusion.hpp"
 #include "core/imu/imu_csv.hpp"
 #include "tests/fusion/fusion_scenario.hpp"
+#include "tests/support/angles.hpp"
 
 namespace cubexr::fusion {
 namespace {
@@ -24,8 +25,7 @@ using test::run_scenario;
 using test::Scenario;
 using test::Step;
 
-constexpr double kDeg = std::numbers::pi / 180.0;
-
+using cubexr::test::kDeg;
 
 // The realistic sensors of eskf_test.cpp, the camera gone over [from_s, to_s).
 Scenario outage(double duration_s, double from_s, double to_s) {
@@ -49,8 +49,11 @@ class OffsetInjector final : public test::ImuTamperer {
  public:
   OffsetInjector(EskfFusion& inner, double from_s, double to_s, const Eigen::Vector3d& acc,
                  const Eigen::Vector3d& gyr)
-      : ImuTamperer(inner), from_ns_(seconds_to_ns(from_s)), to_ns_(seconds_to_ns(to_s)),
-        acc_(acc), gyr_(gyr) {}
+      : ImuTamperer(inner),
+        from_ns_(seconds_to_ns(from_s)),
+        to_ns_(seconds_to_ns(to_s)),
+        acc_(acc),
+        gyr_(gyr) {}
 
  protected:
   ImuSample tamper(const ImuSample& s) const override {
@@ -69,7 +72,7 @@ class OffsetInjector final : public test::ImuTamperer {
 
 struct OutageRun {
   double max_error_in_outage_m = 0.0;
-  double error_after_return_m = -1.0;       // 0.5 s after the first frame of the return
+  double error_after_return_m = -1.0;  // 0.5 s after the first frame of the return
   double rotation_after_return_rad = -1.0;
   bool valid_before = false, invalid_during = false, valid_after = false;
 };
@@ -82,13 +85,14 @@ OutageRun run_outage(PoseFusion& f, const EskfFusion& eskf, const Scenario& sc) 
     if (s.t_s < 1.0 && !p.valid) return;  // before the first camera pose
     ASSERT_TRUE(p.valid) << "t " << s.t_s;
     const double error_m = (p.p_W_M - s.p_W_M).norm();
-    if (std::abs(s.t_s - (sc.occlusion_start_s - 0.1)) < 0.5e-3) out.valid_before = p.position_valid;
+    if (std::abs(s.t_s - (sc.occlusion_start_s - 0.1)) < 0.5e-3)
+      out.valid_before = p.position_valid;
     if (s.t_s >= sc.occlusion_start_s && s.t_s < sc.occlusion_end_s) {
       out.max_error_in_outage_m = std::max(out.max_error_in_outage_m, error_m);
       if (!p.position_valid) out.invalid_during = true;
       // The flag follows the bound the filter holds.
-      EXPECT_EQ(p.position_valid,
-                p.position_sigma_m <= eskf.params().position_valid_sigma_m) << "t " << s.t_s;
+      EXPECT_EQ(p.position_valid, p.position_sigma_m <= eskf.params().position_valid_sigma_m)
+          << "t " << s.t_s;
     }
     if (out.error_after_return_m < 0.0 && s.t_s >= settle_s) {
       out.error_after_return_m = error_m;

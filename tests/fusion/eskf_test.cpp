@@ -1,16 +1,18 @@
 // The ESKF fusion mode on the analytic scenario (fusion_scenario.hpp): accuracy with latency,
 // biases, unknown lever arm and time offset; occlusions; gating; every rejected input leaving
 // the state as it was.
+#include "core/fusion/eskf.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 #include <vector>
 
-#include "core/fusion/eskf.hpp"
 #include "core/fusion/eskf_fusion.hpp"
 #include "core/fusion/pose_fusion.hpp"
 #include "tests/fusion/fusion_scenario.hpp"
+#include "tests/support/angles.hpp"
 
 namespace cubexr::fusion {
 namespace {
@@ -21,7 +23,7 @@ using test::run_scenario;
 using test::Scenario;
 using test::Step;
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+using cubexr::test::kDeg;
 
 struct Errors {
   double position_rms_m = 0, position_max_m = 0, rotation_rms_rad = 0, rotation_max_rad = 0;
@@ -49,13 +51,12 @@ Errors run_and_score(PoseFusion& f, const Scenario& sc, double from_s, double to
   return e;
 }
 
-
 Scenario realistic() {
   Scenario sc;
   sc.duration_s = 20.0;
   sc.acc_bias_m_s2 = {0.15, -0.1, 0.2};
   sc.gyr_bias_rad_s = {0.02, -0.015, 0.01};
-  sc.acc_noise_m_s2 = 0.08;   // ~MPU-9250 at 1 kHz (300 µg/√Hz over 500 Hz, plus margin)
+  sc.acc_noise_m_s2 = 0.08;  // ~MPU-9250 at 1 kHz (300 µg/√Hz over 500 Hz, plus margin)
   sc.gyr_noise_rad_s = 0.005;
   sc.camera_position_noise_m = 0.002;
   sc.camera_rotation_noise_rad = 0.5 * kDeg;
@@ -65,7 +66,7 @@ Scenario realistic() {
 
 TEST(EskfMath, ExpLogRoundTrip) {
   for (const Eigen::Vector3d& v : {Eigen::Vector3d(0.1, -0.2, 0.3), Eigen::Vector3d(1e-12, 0, 0),
-                                  Eigen::Vector3d(0, 3.0, 0)}) {
+                                   Eigen::Vector3d(0, 3.0, 0)}) {
     EXPECT_LT((quaternion_log(quaternion_exp(v)) - v).norm(), 1e-9) << v.transpose();
   }
   // Log takes the short way round for q and −q alike.
@@ -209,8 +210,8 @@ TEST(EskfFusion, EstimatesTheImuTimeOffsetFromPosesGivenAtTheirExposure) {
 TEST(EskfFusion, RefinesAMisalignedBodyRotation) {
   FusionSetup setup = known_setup();
   const Eigen::Quaterniond truth(test::test_T_I_M().rotation());
-  setup.T_I_M.linear() = (truth * quaternion_exp({1.5 * kDeg, -1.0 * kDeg, 0.0}))
-                             .toRotationMatrix();
+  setup.T_I_M.linear() =
+      (truth * quaternion_exp({1.5 * kDeg, -1.0 * kDeg, 0.0})).toRotationMatrix();
   EskfFusion f(setup);
   run_and_score(f, realistic(), 10.0);
   EXPECT_LT(rotation_error_rad(f.horizon_state().q_I_M, truth), 0.4 * kDeg);

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "tests/fusion/fusion_scenario.hpp"
+#include "tests/support/angles.hpp"
 
 namespace cubexr::fusion {
 namespace {
@@ -18,7 +19,7 @@ using test::run_scenario;
 using test::Scenario;
 using test::Step;
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+using cubexr::test::kDeg;
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -85,7 +86,8 @@ TEST(SeedFusion, NameAndParameterValidation) {
     return p;
   };
   EXPECT_THROW(SeedFusion({}, with([](auto& p) { p.max_imu_gap_s = 0.0; })), std::invalid_argument);
-  EXPECT_THROW(SeedFusion({}, with([](auto& p) { p.max_imu_gap_s = kNan; })), std::invalid_argument);
+  EXPECT_THROW(SeedFusion({}, with([](auto& p) { p.max_imu_gap_s = kNan; })),
+               std::invalid_argument);
   EXPECT_THROW(SeedFusion({}, with([](auto& p) { p.rest_threshold_m = -1.0; })),
                std::invalid_argument);
   EXPECT_THROW(SeedFusion({}, with([](auto& p) { p.bias_buffer_frames = 0; })),
@@ -138,8 +140,8 @@ TEST(SeedFusion, TracksTheTrajectoryBetweenFrames) {
     accumulate(e, p, step, sc.T_I_M);
   });
   std::cout << "between frames: position " << e.max_position_m * 1e3 << " mm, rotation "
-            << e.max_rotation_rad / kDeg << " deg, velocity " << e.max_velocity_m_s
-            << " m/s, rate " << e.max_angular_velocity_rad_s << " rad/s\n";
+            << e.max_rotation_rad / kDeg << " deg, velocity " << e.max_velocity_m_s << " m/s, rate "
+            << e.max_angular_velocity_rad_s << " rad/s\n";
   EXPECT_GT(e.samples, 5000);
   EXPECT_LT(e.max_position_m, 0.002);
   EXPECT_LT(e.max_rotation_rad, 0.5 * kDeg);
@@ -232,8 +234,7 @@ TEST(SeedFusion, BoundedErrorThroughA300msOcclusionWithNoise) {
         accumulate(during, fusion.pose(), step, sc.T_I_M);
       }
     });
-    std::cout << "noisy occlusion seed " << seed << ": " << during.max_position_m * 1e3
-              << " mm\n";
+    std::cout << "noisy occlusion seed " << seed << ": " << during.max_position_m * 1e3 << " mm\n";
     worst_m = std::max(worst_m, during.max_position_m);
   }
   std::cout << "noisy occlusion 0.3 s: worst of 8 " << worst_m * 1e3 << " mm\n";
@@ -494,8 +495,8 @@ TEST(SeedFusion, PredictExtrapolatesWithConstantRates) {
   EXPECT_EQ(later.t_ns, now.t_ns + 20'000'000);
   EXPECT_TRUE(later.p_W_M.isApprox(now.p_W_M + now.v_W_M * dt, 1e-12));
   const Eigen::Quaterniond expected =
-      now.q_W_M * Eigen::Quaterniond(Eigen::AngleAxisd(now.w_M_rad_s.norm() * dt,
-                                                       now.w_M_rad_s.normalized()));
+      now.q_W_M *
+      Eigen::Quaterniond(Eigen::AngleAxisd(now.w_M_rad_s.norm() * dt, now.w_M_rad_s.normalized()));
   EXPECT_LT(rotation_error_rad(later.q_W_M, expected), 1e-12);
   EXPECT_GT(later.position_sigma_m, now.position_sigma_m);
   EXPECT_GT(later.orientation_sigma_rad, now.orientation_sigma_rad);

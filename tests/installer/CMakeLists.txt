@@ -26,8 +26,10 @@ add_test(NAME InstallerDebPackage
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/deb_package -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
           -DREQUIRED_FILES=${cubexr_packaged_files}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/deb_package_test.cmake)
+# "packaging": cpack and dpkg on the built files; nothing of ours runs, so the sanitizer presets
+# leave it out.
 set_tests_properties(InstallerDebPackage PROPERTIES
-  LABELS integration SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 120)
+  LABELS "integration;packaging" SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 120)
 
 if(NOT CUBEXR_TEST_RUNTIME_MANIFEST)
   # tests/runtime sets it; without a runtime the loader cannot create an instance.

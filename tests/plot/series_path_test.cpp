@@ -9,7 +9,7 @@
 namespace cubexr::plot {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
 
 AxisMap unit_map() {
   return AxisMap{0.0, 10.0, 0.0, 1.0, cv::Size(101, 51)};
@@ -33,7 +33,7 @@ TEST(SeriesPath, MapsDataToPixelCentres) {
 
 TEST(SeriesPath, NaNBreaksTheLineAndALoneSampleIsADot) {
   const std::vector<double> t{0, 1, 2, 3, 4, 5, 6};
-  const std::vector<double> v{0.5, 0.5, kNaN, 0.5, kNaN, 0.5, 0.5};
+  const std::vector<double> v{0.5, 0.5, kMissing, 0.5, kMissing, 0.5, 0.5};
   std::vector<std::vector<cv::Point>> runs;
   series_path(t, v, unit_map(), solid(), runs);
   ASSERT_EQ(runs.size(), 3u);
@@ -67,7 +67,7 @@ TEST(SeriesPath, ThinningKeepsABudgetAndTheGaps) {
     t[i] = 10.0 * i / (n - 1);
     v[i] = 0.5;
   }
-  v[n / 2 + 3] = kNaN;  // one NaN, not on a kept sample
+  v[n / 2 + 3] = kMissing;  // one NaN, not on a kept sample
   SeriesPathParams p = solid();
   p.max_points = 1000;
   std::vector<std::vector<cv::Point>> runs;

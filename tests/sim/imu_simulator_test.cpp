@@ -130,20 +130,21 @@ TEST(ImuSimulator, IntegratedIdealReadingsReproduceTheFastTrajectory) {
       Eigen::AngleAxisd(0.4, Eigen::Vector3d(0, 1, 1).normalized()).toRotationMatrix();
   ImuSimulator sim(*fast, p, 6);
   const Eigen::Matrix3d R_B_I = p.T_B_I.linear();
-  constexpr double kDt = 1e-3;
+  constexpr double kStep_s = 1e-3;
   Eigen::Quaterniond q_W_I = fast->at(0.0).q_W_B * Eigen::Quaterniond(R_B_I);
   Eigen::Vector3d v_W = fast->at(0.0).v_W;
   const Eigen::Vector3d g_W(0, 0, -9.80665);
   auto r0 = sim.imu_at(0.0);
   for (int k = 1; k <= 5000; ++k) {
-    const double t = k * kDt;
+    const double t = k * kStep_s;
     const auto r1 = sim.imu_at(t);
     const Eigen::Vector3d w0 = gyr_of(r0), w1 = gyr_of(r1);
     // Second-order attitude step with the coning term.
-    q_W_I = (q_W_I * exp_so3(0.5 * kDt * (w0 + w1) + kDt * kDt / 12.0 * w0.cross(w1))).normalized();
-    const Eigen::Matrix3d R0 = fast->at(t - kDt).q_W_B.toRotationMatrix() * R_B_I;
+    q_W_I = (q_W_I * exp_so3(0.5 * kStep_s * (w0 + w1) + kStep_s * kStep_s / 12.0 * w0.cross(w1)))
+                .normalized();
+    const Eigen::Matrix3d R0 = fast->at(t - kStep_s).q_W_B.toRotationMatrix() * R_B_I;
     const Eigen::Matrix3d R1 = fast->at(t).q_W_B.toRotationMatrix() * R_B_I;
-    v_W += 0.5 * kDt * ((R0 * acc_of(r0) + g_W) + (R1 * acc_of(r1) + g_W));
+    v_W += 0.5 * kStep_s * ((R0 * acc_of(r0) + g_W) + (R1 * acc_of(r1) + g_W));
     r0 = r1;
   }
   const MotionState end = fast->at(5.0);

@@ -20,7 +20,7 @@ namespace {
 
 using testing::expect_consistent;
 
-constexpr double kDt = ScriptedMotion::Params{}.knot_spacing_s;
+constexpr double kKnotSpacing_s = ScriptedMotion::Params{}.knot_spacing_s;
 
 // Irregularly timed keys of a tumbling, wandering cube (consecutive rotations < 90 deg).
 std::vector<TimedPose> random_keys(uint64_t seed, int n) {
@@ -58,7 +58,7 @@ bool same_pose(const MotionState& s, const TimedPose& key) {
 
 TEST(ScriptedMotion, HeldPosesArePassedThroughExactlyAndAtRest) {
   // Key times off the knot grid: exact over at least (hold - 4 dt).
-  const double hold_s = 4.0 * kDt + 0.1;
+  const double hold_s = 4.0 * kKnotSpacing_s + 0.1;
   const ScriptedMotion motion(held_keys(3, 10, hold_s));
   const std::vector<TimedPose>& keys = motion.poses();  // normalised
   for (size_t k = 0; k + 1 < keys.size(); k += 2) {
@@ -72,7 +72,7 @@ TEST(ScriptedMotion, HeldPosesArePassedThroughExactlyAndAtRest) {
       EXPECT_EQ(s.w_B, Eigen::Vector3d::Zero());
       EXPECT_EQ(s.alpha_B, Eigen::Vector3d::Zero());
     }
-    EXPECT_GE(exact, static_cast<int>((hold_s - 4.0 * kDt) / 0.001) - 1) << "key " << k;
+    EXPECT_GE(exact, static_cast<int>((hold_s - 4.0 * kKnotSpacing_s) / 0.001) - 1) << "key " << k;
     EXPECT_TRUE(same_pose(motion.at(mid), keys[k])) << "key " << k;
   }
 }
@@ -87,11 +87,11 @@ TEST(ScriptedMotion, HoldsOnTheKnotGridAreExactFromOneKnotAfterToOneBefore) {
   TimedPose c = a;
   c.t_s = 2.5;
   const ScriptedMotion motion({a, b1, b2, c});
-  for (double t = 1.0 + kDt; t <= 1.5 - kDt + 1e-12; t += 0.005) {
+  for (double t = 1.0 + kKnotSpacing_s; t <= 1.5 - kKnotSpacing_s + 1e-12; t += 0.005) {
     EXPECT_TRUE(same_pose(motion.at(t), b1)) << t;
   }
-  EXPECT_FALSE(same_pose(motion.at(1.0 + 0.5 * kDt), b1));
-  EXPECT_FALSE(same_pose(motion.at(1.5 - 0.5 * kDt), b1));
+  EXPECT_FALSE(same_pose(motion.at(1.0 + 0.5 * kKnotSpacing_s), b1));
+  EXPECT_FALSE(same_pose(motion.at(1.5 - 0.5 * kKnotSpacing_s), b1));
 }
 
 TEST(ScriptedMotion, IsConsistentWithItsDerivativesBetweenKnots) {
@@ -101,8 +101,8 @@ TEST(ScriptedMotion, IsConsistentWithItsDerivativesBetweenKnots) {
   // Within one knot interval the spline is smooth (the stencil spans +-2h = +-2e-4 s).
   for (int n = 0; n < 300; ++n) {
     const double knot =
-        std::floor(rng.uniform(-1.0, (keys.back().t_s - keys.front().t_s) / kDt + 1.0));
-    const double t = keys.front().t_s + (knot + rng.uniform(0.05, 0.95)) * kDt;
+        std::floor(rng.uniform(-1.0, (keys.back().t_s - keys.front().t_s) / kKnotSpacing_s + 1.0));
+    const double t = keys.front().t_s + (knot + rng.uniform(0.05, 0.95)) * kKnotSpacing_s;
     expect_consistent(motion, t, "sample " + std::to_string(n), 1e-4, 2e-6);
   }
 }
@@ -112,7 +112,8 @@ TEST(ScriptedMotion, IsC2AcrossKnots) {
   const ScriptedMotion motion(keys);
   constexpr double kEps = 1e-9;
   int knots = 0;
-  for (double t = keys.front().t_s - kDt; t <= keys.back().t_s + kDt; t += kDt) {
+  for (double t = keys.front().t_s - kKnotSpacing_s; t <= keys.back().t_s + kKnotSpacing_s;
+       t += kKnotSpacing_s) {
     const MotionState before = motion.at(t - kEps);
     const MotionState after = motion.at(t + kEps);
     EXPECT_LT((before.p_W_B - after.p_W_B).norm(), 1e-8) << t;
@@ -130,8 +131,8 @@ TEST(ScriptedMotion, HoldsStillOutsideTheKeys) {
   const ScriptedMotion motion(random_keys(9, 6));
   const std::vector<TimedPose>& keys = motion.poses();
   // Still for t <= t_first - dt and t >= t_last + 2 dt (the first knot at or after t_last + dt).
-  for (double t : {keys.front().t_s - 3.0, keys.front().t_s - 1.001 * kDt,
-                   keys.back().t_s + 2.0 * kDt, keys.back().t_s + 5.0}) {
+  for (double t : {keys.front().t_s - 3.0, keys.front().t_s - 1.001 * kKnotSpacing_s,
+                   keys.back().t_s + 2.0 * kKnotSpacing_s, keys.back().t_s + 5.0}) {
     const MotionState s = motion.at(t);
     EXPECT_EQ(s.v_W, Eigen::Vector3d::Zero());
     EXPECT_EQ(s.w_B, Eigen::Vector3d::Zero());
@@ -142,7 +143,8 @@ TEST(ScriptedMotion, HoldsStillOutsideTheKeys) {
   EXPECT_TRUE(same_pose(motion.at(100.0), keys.back()));
   // Approaching the rest the state goes to rest continuously.
   const double knot_after_end =
-      keys.front().t_s + std::ceil((keys.back().t_s - keys.front().t_s) / kDt + 1.0) * kDt;
+      keys.front().t_s +
+      std::ceil((keys.back().t_s - keys.front().t_s) / kKnotSpacing_s + 1.0) * kKnotSpacing_s;
   const MotionState near_end = motion.at(knot_after_end - 1e-7);
   EXPECT_LT(near_end.v_W.norm(), 1e-5);
   EXPECT_LT(near_end.w_B.norm(), 1e-5);

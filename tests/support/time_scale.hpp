@@ -16,6 +16,13 @@
 
 namespace cubexr::test {
 
+// Whether this build runs under AddressSanitizer or ThreadSanitizer (GCC's macros).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+inline constexpr bool kSanitized = true;
+#else
+inline constexpr bool kSanitized = false;
+#endif
+
 // Parses a CUBEXR_TEST_TIME_SCALE value: a finite number >= 1, else 1.
 inline double parse_time_scale(const char* text) {
   if (text == nullptr || *text == '\0') return 1.0;

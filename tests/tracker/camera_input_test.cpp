@@ -32,7 +32,7 @@ namespace cubexr::tracker {
 namespace {
 
 using namespace std::chrono_literals;
-using test::scaled;
+using cubexr::test::scaled;
 
 // A source that gives `frames` blank frames, then fails as a camera that went away.
 class ScriptedFrames final : public vision::FrameSource {
@@ -226,8 +226,8 @@ TEST(CameraInputRetry, InterruptEndsARetryWaitAtOnce) {
     CameraObservation o;
     return input.next(none, o);
   });
-  ASSERT_TRUE(test::eventually([&] { return input.status().state == CameraInputState::kRetrying; },
-                               2000ms));
+  ASSERT_TRUE(cubexr::test::eventually(
+      [&] { return input.status().state == CameraInputState::kRetrying; }, 2000ms));
   EXPECT_DOUBLE_EQ(input.status().retry_delay_s, 600.0);
   input.interrupt();
   ASSERT_EQ(reader.wait_for(scaled(2000ms)), std::future_status::ready);

@@ -29,8 +29,8 @@ namespace cubexr::tracker::test {
 struct PredictionScenario {
   std::string motion = "fast";
   uint64_t seed = 1;
-  double hold_s = 2.0;       // at rest first: the world alignment
-  double seconds = 10.0;     // of motion after the ramp
+  double hold_s = 2.0;    // at rest first: the world alignment
+  double seconds = 10.0;  // of motion after the ramp
   std::vector<double> horizons_s{0.02, 0.04, 0.05};
   double query_rate_hz = 90.0;  // a headset's frame rate
   double camera_latency_s = 0.04;
@@ -84,8 +84,8 @@ inline std::vector<PredictionScore> run_prediction_scenario(const PredictionScen
   T_W_C.translation() = sim::default_center_W_m() - 0.5 * Eigen::Vector3d::UnitY();
   const Eigen::Isometry3d T_C_W = T_W_C.inverse();
 
-  constexpr int64_t kBaseNs = 10'000'000'000;
-  auto host_ns = [](double t) { return kBaseNs + static_cast<int64_t>(std::llround(t * 1e9)); };
+  constexpr int64_t kStartNs = 10'000'000'000;
+  auto host_ns = [](double t) { return kStartNs + static_cast<int64_t>(std::llround(t * 1e9)); };
   std::mt19937_64 rng(sc.seed * 7919u + 3u);
   std::normal_distribution<double> normal(0.0, 1.0);
   auto noise3 = [&](double sigma) {
@@ -124,7 +124,8 @@ inline std::vector<PredictionScore> run_prediction_scenario(const PredictionScen
       o.p_C_B = T_C_B.translation() + noise3(sc.camera_position_sigma_m);
       o.has_covariance = true;
       o.covariance.setZero();
-      o.covariance.diagonal() << Eigen::Vector3d::Constant(std::pow(sc.camera_rotation_sigma_rad, 2)),
+      o.covariance.diagonal() << Eigen::Vector3d::Constant(
+          std::pow(sc.camera_rotation_sigma_rad, 2)),
           Eigen::Vector3d::Constant(std::pow(sc.camera_position_sigma_m, 2));
       in_flight.push_back(o);
     }
@@ -146,9 +147,10 @@ inline std::vector<PredictionScore> run_prediction_scenario(const PredictionScen
     constant_velocity.acceleration_persistence_s = 0.0;
     constant_velocity.angular_acceleration_persistence_s = 0.0;
     for (PredictionScore& score : scores) {
-      const int64_t at_ns = snapshot.t_ns + static_cast<int64_t>(std::llround(score.horizon_s * 1e9));
+      const int64_t at_ns =
+          snapshot.t_ns + static_cast<int64_t>(std::llround(score.horizon_s * 1e9));
       const Eigen::Isometry3d truth =
-          T_C_W * pose_of(motion.at(static_cast<double>(at_ns - kBaseNs) * 1e-9));
+          T_C_W * pose_of(motion.at(static_cast<double>(at_ns - kStartNs) * 1e-9));
       const auto error = [&](const PoseSnapshot& from, double& p2, double& r2) {
         const PoseSnapshot at = predict(from, at_ns, params.predict_horizon_s);
         const Eigen::Isometry3d T = at.T_C_W() * at.T_W_B();

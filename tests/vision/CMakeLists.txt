@@ -58,14 +58,18 @@ cubexr_add_test(cubexr_vision_pose_test
   LIBS cubexr_vision
   LABELS unit)
 
-# frame sources, the MJPEG server, camera calibration and its command.
+# frame sources and the MJPEG server (their reader and server threads: THREADS).
 cubexr_add_test(cubexr_vision_sources_test THREADS
   SOURCES
     frame_source_test.cpp
     exposure_control_test.cpp
     mjpeg_server_test.cpp
-    camera_calibration_test.cpp
-    synthetic_board_views.cpp
+  LIBS cubexr_vision
+  LABELS unit)
+
+# camera calibration on rendered board views (one thread: not under ThreadSanitizer).
+cubexr_add_test(cubexr_camera_calibration_test
+  SOURCES camera_calibration_test.cpp synthetic_board_views.cpp
   LIBS cubexr_vision
   LABELS unit)
 

@@ -12,15 +12,15 @@
 #include <string>
 #include <vector>
 
-#include "tests/vision/pose_test_helpers.hpp"
-
 #include "core/vision/marker_pose.hpp"
+#include "tests/support/angles.hpp"
+#include "tests/vision/pose_test_helpers.hpp"
 
 namespace cubexr::vision {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+using cubexr::test::kDeg;
+using cubexr::test::kPi;
 
 using namespace pose_test;  // tests/vision/pose_test_helpers.hpp
 

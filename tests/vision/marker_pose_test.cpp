@@ -12,14 +12,15 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/angles.hpp"
 #include "tests/vision/pose_test_helpers.hpp"
 
 namespace cubexr::vision {
 namespace {
 
 constexpr double kMarkerSize = 0.040;
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+using cubexr::test::kDeg;
+using cubexr::test::kPi;
 
 using namespace pose_test;  // tests/vision/pose_test_helpers.hpp
 
@@ -66,8 +67,6 @@ MarkerObservation observe(const Eigen::Isometry3d& T_C_M, const CameraIntrinsics
   }
   return m;
 }
-
-
 
 TEST(MarkerPose, CornersInOpenCvIppeSquareOrder) {
   // OpenCV 4.6 SOLVEPNP_IPPE_SQUARE: (-s/2, s/2), (s/2, s/2), (s/2, -s/2), (-s/2, -s/2).

@@ -23,7 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using cubexr::vision::CameraIntrinsics;
-const std::string kDefaultCube = std::string(CUBEXR_MANIFEST_DIR) + "/cube-default.json";
+const std::string kCubeModel = std::string(CUBEXR_MANIFEST_DIR) + "/cube-default.json";
 
 class RenderCliTest : public ::testing::Test {
  protected:
@@ -48,7 +48,7 @@ class RenderCliTest : public ::testing::Test {
   }
 
   std::vector<std::string> args(const std::string& poses) {
-    return {"--intrinsics", path("cam.yaml"), "--cube", kDefaultCube, "--poses", poses,
+    return {"--intrinsics", path("cam.yaml"), "--cube", kCubeModel, "--poses", poses,
             "--out", path("out"), "--noise", "1", "--blur", "0.5", "--seed", "3"};
   }
 
