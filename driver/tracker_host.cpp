@@ -20,10 +20,6 @@ namespace {
 // The watch looks this often; reports come every absence_report_period_s at most.
 constexpr auto kWatchPeriod = std::chrono::milliseconds(500);
 
-int64_t to_ns(double seconds) {
-  return static_cast<int64_t>(std::llround(seconds * 1e9));
-}
-
 std::string describe_selector(const std::string& selector) {
   if (selector.empty()) return "the first free cube";
   if (protocol::parse_device_id(selector)) return "cube " + selector;
@@ -146,11 +142,11 @@ void TrackerHost::watch_once(int64_t now_ns) {
   }
   if (absent_since_ns_ == 0) {
     absent_since_ns_ = now_ns;
-    next_report_ns_ = now_ns + to_ns(absence_report_period_s_);
+    next_report_ns_ = now_ns + protocol::seconds_to_ns(absence_report_period_s_);
     return;
   }
   if (now_ns < next_report_ns_) return;
-  next_report_ns_ = now_ns + to_ns(absence_report_period_s_);
+  next_report_ns_ = now_ns + protocol::seconds_to_ns(absence_report_period_s_);
   layer_log().info("{}", absence_report(client.params().device, client.params().targets, link,
                                         owned_->camera_name(), owned_->camera_status(),
                                         static_cast<double>(now_ns - absent_since_ns_) * 1e-9));

@@ -11,13 +11,15 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/protocol/host_clock.hpp"
+
 namespace cubexr::fusion {
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
-inline constexpr int64_t kNsPerSecond = 1'000'000'000;
-inline int64_t seconds_to_ns(double t_s) { return static_cast<int64_t>(std::llround(t_s * 1e9)); }
-inline double ns_to_seconds(int64_t t_ns) { return static_cast<double>(t_ns) * 1e-9; }
+using protocol::kNsPerSecond;
+using protocol::ns_to_seconds;
+using protocol::seconds_to_ns;
 
 // One IMU sample: the readings at t_ns, in I.
 struct ImuSample {
@@ -47,7 +49,7 @@ struct FusedPose {
   bool valid = false;  // false until initialised, and after reset
   Eigen::Quaterniond q_W_M = Eigen::Quaterniond::Identity();
   Eigen::Vector3d p_W_M = Eigen::Vector3d::Zero();
-  Eigen::Vector3d v_W_M = Eigen::Vector3d::Zero();  // linear velocity of M's origin, in W
+  Eigen::Vector3d v_W_M = Eigen::Vector3d::Zero();      // linear velocity of M's origin, in W
   Eigen::Vector3d w_M_rad_s = Eigen::Vector3d::Zero();  // angular velocity, in M
   // Covariance summary: 1-sigma position (m, largest axis) and orientation (rad, largest axis).
   double position_sigma_m = 0.0;
@@ -63,8 +65,8 @@ struct FusedPose {
 // What happened to the inputs (counters only grow; reset() zeroes them).
 struct FusionStats {
   uint64_t imu_samples = 0;
-  uint64_t imu_rejected = 0;         // NaN/inf, or a timestamp not after the previous sample
-  uint64_t camera_poses = 0;         // given to add_camera
+  uint64_t imu_rejected = 0;  // NaN/inf, or a timestamp not after the previous sample
+  uint64_t camera_poses = 0;  // given to add_camera
   uint64_t camera_applied = 0;
   uint64_t camera_rejected_invalid = 0;  // NaN/inf, non-unit quaternion, bad covariance
   uint64_t camera_rejected_old = 0;      // exposure before the IMU history (or before the state)

@@ -12,8 +12,6 @@ namespace {
 // a stable heading; the optical axis is then nearly horizontal and is used instead.
 constexpr double kNearlyVerticalCos = 0.985;
 
-bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
-
 double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
@@ -71,7 +69,7 @@ WorldAlignment::WorldAlignment(const Eigen::Isometry3d& T_B_I, const Params& par
 AlignmentUpdate WorldAlignment::add(const Eigen::Quaterniond& q_C_B,
                                     const Eigen::Vector3d& acc_mean_I_m_s2) {
   if (!q_C_B.coeffs().allFinite() || std::abs(q_C_B.norm() - 1.0) > 1e-3 ||
-      !finite(acc_mean_I_m_s2)) {
+      !acc_mean_I_m_s2.allFinite()) {
     return AlignmentUpdate::kRejectedInvalid;
   }
   if (std::abs(acc_mean_I_m_s2.norm() - params_.gravity_m_s2) > params_.max_gravity_error_m_s2) {

@@ -20,10 +20,6 @@ double wrap_pi(double a) {
   return a;
 }
 
-bool finite(const Eigen::Vector3d& v) {
-  return v.allFinite();
-}
-
 // Rotation exp(w dt) as a unit quaternion (exact for a constant rate over the step).
 Eigen::Quaterniond quat_exp(const Eigen::Vector3d& w_dt) {
   const double angle = w_dt.norm();
@@ -104,7 +100,7 @@ Eigen::Quaterniond CubexrFilter::q_E_I() const {
 UpdateResult CubexrFilter::update_imu(const Eigen::Vector3d& gyr_rad_s,
                                       const Eigen::Vector3d& acc_m_s2, double dt_s) {
   if (!std::isfinite(dt_s) || dt_s <= 0.0 || dt_s > 1.0) return UpdateResult::kBadTimeStep;
-  if (!finite(gyr_rad_s) || !finite(acc_m_s2)) return UpdateResult::kNonFinite;
+  if (!gyr_rad_s.allFinite() || !acc_m_s2.allFinite()) return UpdateResult::kNonFinite;
   const double acc_norm = acc_m_s2.norm();
 
   if (!initialised_) {
@@ -189,7 +185,7 @@ UpdateResult CubexrFilter::update_imu(const Eigen::Vector3d& gyr_rad_s,
 }
 
 UpdateResult CubexrFilter::update_mag(const Eigen::Vector3d& mag_uT) {
-  if (!finite(mag_uT)) return UpdateResult::kNonFinite;
+  if (!mag_uT.allFinite()) return UpdateResult::kNonFinite;
   if (!use_mag_ || !initialised_) return UpdateResult::kIgnored;
   const double norm = mag_uT.norm();
   if (norm < 1.0 || norm > params_.mag_max_uT) return UpdateResult::kIgnored;  // zero/saturated

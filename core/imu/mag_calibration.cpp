@@ -8,11 +8,13 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "core/util/units.hpp"
+
 namespace cubexr::imu {
 
 namespace {
 
-constexpr double kStandardGravity = 9.80665;
+using util::kStandardGravity;
 
 // Data centred and scaled to unit rms radius, so the quadric's monomials (x^2 ... 1) are of
 // similar size and the normal equations stay well conditioned.
@@ -105,9 +107,12 @@ void require_samples(const std::vector<Eigen::Vector3d>& raw, std::size_t minimu
 
 const char* to_string(MagFitMethod method) {
   switch (method) {
-    case MagFitMethod::kMerayo: return "merayo";
-    case MagFitMethod::kMinMax: return "minmax";
-    case MagFitMethod::kEllipsoid: return "ellipsoid";
+    case MagFitMethod::kMerayo:
+      return "merayo";
+    case MagFitMethod::kMinMax:
+      return "minmax";
+    case MagFitMethod::kEllipsoid:
+      return "ellipsoid";
   }
   return "?";
 }
@@ -142,8 +147,7 @@ MagCalibration fit_mag_merayo(const std::vector<Eigen::Vector3d>& raw_uT,
     normal.selfadjointView<Eigen::Lower>().rankUpdate(row.transpose());
     rhs += row.transpose();
   }
-  const Eigen::Matrix<double, 9, 1> u =
-      normal.selfadjointView<Eigen::Lower>().ldlt().solve(rhs);
+  const Eigen::Matrix<double, 9, 1> u = normal.selfadjointView<Eigen::Lower>().ldlt().solve(rhs);
   Eigen::Matrix<double, 10, 1> v;
   v << u, -1.0;
   const Ellipsoid e = ellipsoid_from_quadric(v, norm);
@@ -226,8 +230,7 @@ MagCalibration fit_mag_ellipsoid(const std::vector<Eigen::Vector3d>& raw_uT,
     }
   }
   if (best < 0) {
-    throw std::runtime_error(
-        "magnetometer fit: no ellipsoid solution (cover more orientations)");
+    throw std::runtime_error("magnetometer fit: no ellipsoid solution (cover more orientations)");
   }
   const Eigen::Matrix<double, 6, 1> v1 = eig.eigenvectors().col(best).real();
   Eigen::Matrix<double, 10, 1> v;
@@ -243,9 +246,12 @@ MagCalibration fit_mag_ellipsoid(const std::vector<Eigen::Vector3d>& raw_uT,
 MagCalibration fit_mag(MagFitMethod method, const std::vector<Eigen::Vector3d>& raw_uT,
                        const MagFitParams& params) {
   switch (method) {
-    case MagFitMethod::kMerayo: return fit_mag_merayo(raw_uT, params);
-    case MagFitMethod::kMinMax: return fit_mag_min_max(raw_uT, params);
-    case MagFitMethod::kEllipsoid: break;
+    case MagFitMethod::kMerayo:
+      return fit_mag_merayo(raw_uT, params);
+    case MagFitMethod::kMinMax:
+      return fit_mag_min_max(raw_uT, params);
+    case MagFitMethod::kEllipsoid:
+      break;
   }
   return fit_mag_ellipsoid(raw_uT, params);
 }
@@ -275,12 +281,11 @@ void SphereCoverage::add(const Eigen::Vector3d& direction) {
   const double norm = direction.norm();
   if (!(norm > 0.0) || !std::isfinite(norm)) return;
   const Eigen::Vector3d u = direction / norm;
-  const int band = std::clamp(static_cast<int>(std::floor((u.z() + 1.0) * 0.5 * kBands)), 0,
-                              kBands - 1);
+  const int band =
+      std::clamp(static_cast<int>(std::floor((u.z() + 1.0) * 0.5 * kBands)), 0, kBands - 1);
   const double azimuth = std::atan2(u.y(), u.x()) + std::numbers::pi;  // 0 .. 2 pi
   const int sector = std::clamp(
-      static_cast<int>(std::floor(azimuth / (2.0 * std::numbers::pi) * kSectors)), 0,
-      kSectors - 1);
+      static_cast<int>(std::floor(azimuth / (2.0 * std::numbers::pi) * kSectors)), 0, kSectors - 1);
   bool& hit = hit_[static_cast<std::size_t>(band * kSectors + sector)];
   if (!hit) {
     hit = true;
@@ -307,7 +312,8 @@ MagAlignment estimate_mag_alignment(const std::vector<Eigen::Vector3d>& acc_m_s2
                                     const std::vector<Eigen::Vector3d>& mag_calibrated_uT,
                                     const MagAlignmentParams& params) {
   if (acc_m_s2.size() != mag_calibrated_uT.size()) {
-    throw std::invalid_argument("estimate_mag_alignment: accelerometer and magnetometer sizes differ");
+    throw std::invalid_argument(
+        "estimate_mag_alignment: accelerometer and magnetometer sizes differ");
   }
   std::vector<Eigen::Vector3d> up;
   std::vector<Eigen::Vector3d> field;

@@ -8,10 +8,6 @@
 namespace cubexr::imu {
 namespace {
 
-bool finite(const Eigen::Vector3d& v) {
-  return v.allFinite();
-}
-
 // Eq. 2.16–2.17: q + ½ q ⊗ (0, ω)·δt, renormalised (first order, as in the seed).
 Eigen::Quaterniond integrate(const Eigen::Quaterniond& q, const Eigen::Vector3d& w, double dt) {
   const Eigen::Quaterniond q_dot = q * Eigen::Quaterniond(0.0, w.x(), w.y(), w.z());
@@ -81,7 +77,7 @@ void MahonyFilter::step(const Eigen::Vector3d& mag_error) {
 
 UpdateResult MahonyFilter::update_mag(const Eigen::Vector3d& mag_uT) {
   if (!use_magnetometer_) return UpdateResult::kIgnored;
-  if (!finite(mag_uT)) return UpdateResult::kNonFinite;
+  if (!mag_uT.allFinite()) return UpdateResult::kNonFinite;
   const double norm = mag_uT.norm();
   if (norm == 0.0 || !inclination_initialised_) return UpdateResult::kIgnored;
   if (!heading_initialised_) {

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/util/units.hpp"
+
 namespace cubexr::imu {
 
 namespace {
-constexpr double kStandardGravity = 9.80665;
+using util::kStandardGravity;
 }
 
 RestDetector::RestDetector(const Params& params) : params_(params) {}
@@ -45,7 +47,8 @@ bool RestDetector::update(const Eigen::Vector3d& gyr_rad_s, const Eigen::Vector3
   const bool jump = (gyr_rad_s - gyr_mean_).norm() > params_.gyro_jump_max_rad_s ||
                     (acc_m_s2 - acc_mean_).norm() > params_.acc_jump_max_m_s2;
   const bool quiet =
-      !jump && settle_s_ >= params_.filter_tau_s && std::sqrt(gyr_var_) < params_.gyro_std_max_rad_s &&
+      !jump && settle_s_ >= params_.filter_tau_s &&
+      std::sqrt(gyr_var_) < params_.gyro_std_max_rad_s &&
       std::sqrt(acc_var_) < params_.acc_std_max_m_s2 &&
       gyr_mean_.norm() < params_.gyro_mean_max_rad_s &&
       std::abs(acc_mean_.norm() - kStandardGravity) < params_.acc_norm_tolerance_m_s2;

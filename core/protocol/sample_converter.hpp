@@ -5,11 +5,12 @@
 #include <string>
 
 #include "core/protocol/samples.hpp"
+#include "core/util/units.hpp"
 #include "firmware/core/wire.hpp"
 
 namespace cubexr::protocol {
 
-inline constexpr double kStandardGravity = 9.80665;  // m/s² per g
+using util::kStandardGravity;
 // MPU-9250 TEMP_OUT: °C = raw / 333.87 + 21 (register map, TEMP_OUT).
 inline constexpr double kTempSensitivityLsbPerC = 333.87;
 inline constexpr double kTempOffsetC = 21.0;

@@ -9,11 +9,11 @@
 
 namespace cubexr::sim {
 namespace {
-constexpr uint64_t kAdcStream = 31;
+constexpr uint64_t kAdcNoiseStream = 31;
 }  // namespace
 
 A0Adc::A0Adc(const Params& params, uint64_t seed)
-    : params_(params), seed_(mix_seed(seed, kAdcStream)) {
+    : params_(params), seed_(mix_seed(seed, kAdcNoiseStream)) {
   if (!(params.full_scale_v > 0.0) || params.max_count <= 0 || params.max_count > 65535 ||
       params.noise_lsb < 0) {
     throw std::invalid_argument("A0Adc: full_scale_v > 0, max_count in 1..65535, noise_lsb >= 0");

@@ -23,12 +23,12 @@ constexpr int kBuckets = 1 << 16;
 constexpr double kSrgbLinearToe = 0.0031308;
 constexpr double kSrgbEncodedToe = 0.04045;
 
-void require(bool ok, const std::string& what) {
+void require_pipeline(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("CameraPipeline: " + what);
 }
 
 void check_radiance(const cv::Mat& radiance) {
-  require(!radiance.empty() && radiance.type() == CV_32FC1,
+  require_pipeline(!radiance.empty() && radiance.type() == CV_32FC1,
           "radiance must be a non-empty CV_32FC1 image");
 }
 
@@ -91,18 +91,18 @@ double ToneCurve::decode(double encoded) const {
 
 CameraPipeline::CameraPipeline(CameraPipelineParams params) : params_(std::move(params)) {
   const CameraPipelineParams& p = params_;
-  require(p.exposure_s >= 0 && std::isfinite(p.exposure_s), "exposure_s must be >= 0");
-  require(p.reference_exposure_s > 0, "reference_exposure_s must be > 0");
-  require(p.gain > 0 && std::isfinite(p.gain), "gain must be > 0");
-  require(p.min_gain > 0 && p.max_gain >= p.min_gain, "expected 0 < min_gain <= max_gain");
-  require(p.target_mean > 0 && p.target_mean < 1, "target_mean must be in (0, 1)");
-  require(p.read_noise >= 0, "read_noise must be >= 0");
-  require(p.shot_noise >= 0, "shot_noise must be >= 0");
-  require(p.dark_current_per_s >= 0, "dark_current_per_s must be >= 0");
-  require(p.vignetting >= 0 && p.vignetting < 1, "vignetting must be in [0, 1)");
-  require(p.sharpen_amount >= 0, "sharpen_amount must be >= 0");
-  require(p.sharpen_amount == 0 || p.sharpen_radius_px > 0, "sharpen_radius_px must be > 0");
-  require(p.jpeg_quality >= 0 && p.jpeg_quality <= 100, "jpeg_quality must be in 0..100");
+  require_pipeline(p.exposure_s >= 0 && std::isfinite(p.exposure_s), "exposure_s must be >= 0");
+  require_pipeline(p.reference_exposure_s > 0, "reference_exposure_s must be > 0");
+  require_pipeline(p.gain > 0 && std::isfinite(p.gain), "gain must be > 0");
+  require_pipeline(p.min_gain > 0 && p.max_gain >= p.min_gain, "expected 0 < min_gain <= max_gain");
+  require_pipeline(p.target_mean > 0 && p.target_mean < 1, "target_mean must be in (0, 1)");
+  require_pipeline(p.read_noise >= 0, "read_noise must be >= 0");
+  require_pipeline(p.shot_noise >= 0, "shot_noise must be >= 0");
+  require_pipeline(p.dark_current_per_s >= 0, "dark_current_per_s must be >= 0");
+  require_pipeline(p.vignetting >= 0 && p.vignetting < 1, "vignetting must be in [0, 1)");
+  require_pipeline(p.sharpen_amount >= 0, "sharpen_amount must be >= 0");
+  require_pipeline(p.sharpen_amount == 0 || p.sharpen_radius_px > 0, "sharpen_radius_px must be > 0");
+  require_pipeline(p.jpeg_quality >= 0 && p.jpeg_quality <= 100, "jpeg_quality must be in 0..100");
   if (p.tone.kind == ToneCurve::Kind::kGamma) (void)ToneCurve::power(p.tone.gamma);
 
   // The exact quantiser: output k = round(255 * encode(linear)) starts at the linear threshold

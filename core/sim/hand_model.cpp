@@ -32,7 +32,7 @@ constexpr double kPalmGapRelaxed = 0.014;
 constexpr double kPalmGapSqueezed = 0.002;
 constexpr double kPalmRowsY[] = {-0.025, 0.0, 0.025};
 
-void require(bool ok, const std::string& what) {
+void require_hand(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("HandModel: " + what);
 }
 
@@ -100,17 +100,17 @@ Eigen::Matrix3d HandModel::grip_frame_B(const Eigen::Matrix3d& R_C_B, ThumbSide 
 
 HandModel::HandModel(const Params& params, double edge_m, const Eigen::Matrix3d& R_B_G)
     : params_(params), half_edge_m_(0.5 * edge_m), R_B_G_(R_B_G) {
-  require(edge_m > 0, "edge_m must be > 0");
-  require(params.finger_width_m >= 0.005 && params.finger_width_m <= 0.04,
+  require_hand(edge_m > 0, "edge_m must be > 0");
+  require_hand(params.finger_width_m >= 0.005 && params.finger_width_m <= 0.04,
           "finger_width_m must be in 0.005..0.04");
-  require(params.thumb_width_m >= 0.005 && params.thumb_width_m <= 0.04,
+  require_hand(params.thumb_width_m >= 0.005 && params.thumb_width_m <= 0.04,
           "thumb_width_m must be in 0.005..0.04");
-  require(params.fingers >= 1 && params.fingers <= 4, "fingers must be in 1..4");
-  require(params.jitter_m >= 0 && params.jitter_m <= 0.01, "jitter_m must be in 0..0.01");
-  require(params.force_half_n > 0, "force_half_n must be > 0");
-  require(params.skin_albedo >= 0 && params.skin_albedo <= 1, "skin_albedo must be in 0..1");
-  require(params.skin_texture >= 0 && params.skin_texture < 1, "skin_texture must be in [0, 1)");
-  require((R_B_G.transpose() * R_B_G - Eigen::Matrix3d::Identity()).norm() < 1e-9 &&
+  require_hand(params.fingers >= 1 && params.fingers <= 4, "fingers must be in 1..4");
+  require_hand(params.jitter_m >= 0 && params.jitter_m <= 0.01, "jitter_m must be in 0..0.01");
+  require_hand(params.force_half_n > 0, "force_half_n must be > 0");
+  require_hand(params.skin_albedo >= 0 && params.skin_albedo <= 1, "skin_albedo must be in 0..1");
+  require_hand(params.skin_texture >= 0 && params.skin_texture < 1, "skin_texture must be in [0, 1)");
+  require_hand((R_B_G.transpose() * R_B_G - Eigen::Matrix3d::Identity()).norm() < 1e-9 &&
               R_B_G.determinant() > 0,
           "R_B_G must be a rotation");
   Rng rng(mix_seed(params.seed, 0x4a4f));

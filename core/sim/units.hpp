@@ -1,11 +1,11 @@
 // Unit constants of the simulator (SI inside, CONVENTIONS.md).
 #pragma once
 
-#include <numbers>
+#include "core/util/units.hpp"
 
 namespace cubexr::sim {
 
-inline constexpr double kDegToRad = std::numbers::pi / 180.0;
-inline constexpr double kStandardGravity = 9.80665;  // m/s^2, also |g_W|
+using util::kDegToRad;
+using util::kStandardGravity;
 
 }  // namespace cubexr::sim

@@ -15,10 +15,6 @@ namespace cubexr::tracker {
 
 namespace {
 
-int64_t seconds_to_ns(double seconds) {
-  return static_cast<int64_t>(std::llround(seconds * 1e9));
-}
-
 // A failed live camera that stays away is reported again this often (each attempt is debug).
 constexpr int64_t kStillDownLogNs = 30'000'000'000;
 
@@ -139,7 +135,7 @@ void DetectorCameraInput::on_failure(const std::string& problem, bool was_open) 
   ++consecutive_failures_;
   const double delay_s =
       retry_delay_s(params_.retry_first_s, params_.retry_max_s, consecutive_failures_);
-  next_attempt_ns_ = now_ns + seconds_to_ns(delay_s);
+  next_attempt_ns_ = now_ns + protocol::seconds_to_ns(delay_s);
   if (consecutive_failures_ == 1) {
     outage_start_ns_ = now_ns;
     next_still_down_log_ns_ = now_ns + kStillDownLogNs;

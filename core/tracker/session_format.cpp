@@ -87,8 +87,13 @@ struct Sep {
   }
   Sep& pose(const Eigen::Isometry3d& T) {
     const Eigen::Quaterniond q(T.rotation());
-    return d(T.translation().x()).d(T.translation().y()).d(T.translation().z())
-        .d(q.w()).d(q.x()).d(q.y()).d(q.z());
+    return d(T.translation().x())
+        .d(T.translation().y())
+        .d(T.translation().z())
+        .d(q.w())
+        .d(q.x())
+        .d(q.y())
+        .d(q.z());
   }
   void end() { out.push_back('\n'); }
   void comma() {
@@ -175,10 +180,12 @@ class CsvTable {
 Eigen::Isometry3d read_pose(const CsvTable& t, const std::array<size_t, 7>& c, const char* what) {
   Eigen::Quaterniond q(t.number(c[3], what), t.number(c[4], what), t.number(c[5], what),
                        t.number(c[6], what));
-  if (!(q.norm() > 0.5 && q.norm() < 1.5)) t.fail(std::string(what) + ": the quaternion is not a rotation");
+  if (!(q.norm() > 0.5 && q.norm() < 1.5))
+    t.fail(std::string(what) + ": the quaternion is not a rotation");
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = q.normalized().toRotationMatrix();
-  T.translation() = Eigen::Vector3d(t.number(c[0], what), t.number(c[1], what), t.number(c[2], what));
+  T.translation() =
+      Eigen::Vector3d(t.number(c[0], what), t.number(c[1], what), t.number(c[2], what));
   return T;
 }
 
@@ -191,7 +198,8 @@ std::array<size_t, 7> pose_columns(const CsvTable& t, const std::string& prefix)
 
 // ---- session.json ----
 
-[[noreturn]] void fail_key(const std::string& file, const std::string& key, const std::string& expected) {
+[[noreturn]] void fail_key(const std::string& file, const std::string& key,
+                           const std::string& expected) {
   throw SessionFormatError(file + ": key '" + key + "': expected " + expected);
 }
 
@@ -206,8 +214,8 @@ const Json::Value& member(const Json::Value& object, const char* key, const std:
                           const std::string& prefix, Json::ValueType type, const char* expected) {
   if (!object.isMember(key)) fail_key(file, prefix + key, std::string(expected) + " (missing)");
   const Json::Value& v = object[key];
-  const bool ok = type == Json::objectValue   ? v.isObject()
-                  : type == Json::stringValue ? v.isString()
+  const bool ok = type == Json::objectValue    ? v.isObject()
+                  : type == Json::stringValue  ? v.isString()
                   : type == Json::booleanValue ? v.isBool()
                   : type == Json::arrayValue   ? v.isArray()
                                                : v.isNumeric();
@@ -217,7 +225,8 @@ const Json::Value& member(const Json::Value& object, const char* key, const std:
 
 uint64_t read_uint(const Json::Value& object, const char* key, const std::string& file,
                    const std::string& prefix, uint64_t max = UINT64_MAX) {
-  const Json::Value& v = member(object, key, file, prefix, Json::uintValue, "a non-negative integer");
+  const Json::Value& v =
+      member(object, key, file, prefix, Json::uintValue, "a non-negative integer");
   if (!v.isUInt64() || v.asUInt64() > max) {
     fail_key(file, prefix + key, "a non-negative integer up to " + std::to_string(max));
   }
@@ -238,7 +247,8 @@ Json::Value pose_json(const Eigen::Isometry3d& T) {
   return v;
 }
 
-Eigen::Isometry3d pose_from_json(const Json::Value& v, const std::string& file, const std::string& key) {
+Eigen::Isometry3d pose_from_json(const Json::Value& v, const std::string& file,
+                                 const std::string& key) {
   if (!v.isObject()) fail_key(file, key, "an object {\"p\": [x, y, z], \"q_wxyz\": [w, x, y, z]}");
   check_keys(v, file, key + ".", {"p", "q_wxyz"});
   const Json::Value& p = v["p"];
@@ -252,7 +262,8 @@ Eigen::Isometry3d pose_from_json(const Json::Value& v, const std::string& file, 
     if (!q[k].isNumeric()) fail_key(file, key + ".q_wxyz", "an array of 4 numbers");
   }
   Eigen::Quaterniond quat(q[0].asDouble(), q[1].asDouble(), q[2].asDouble(), q[3].asDouble());
-  if (!(quat.norm() > 0.5 && quat.norm() < 1.5)) fail_key(file, key + ".q_wxyz", "a unit quaternion");
+  if (!(quat.norm() > 0.5 && quat.norm() < 1.5))
+    fail_key(file, key + ".q_wxyz", "a unit quaternion");
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = quat.normalized().toRotationMatrix();
   T.translation() = Eigen::Vector3d(p[0].asDouble(), p[1].asDouble(), p[2].asDouble());
@@ -285,7 +296,8 @@ TrackerParams tracker_from_json(const Json::Value& t, const std::string& file) {
   if (!t.isObject()) fail_key(file, "tracker", "an object");
   const std::string prefix = "tracker.";
   if (t.isMember("fusion_mode")) {
-    p.fusion_mode = member(t, "fusion_mode", file, prefix, Json::stringValue, "a string").asString();
+    p.fusion_mode =
+        member(t, "fusion_mode", file, prefix, Json::stringValue, "a string").asString();
   }
   if (t.isMember("attitude_filter")) {
     p.attitude_filter =
@@ -324,7 +336,8 @@ TrackerParams tracker_from_json(const Json::Value& t, const std::string& file) {
 template <typename Load>
 auto load_named_file(const Json::Value& object, const char* key, const std::filesystem::path& dir,
                      const std::string& file, const std::string& prefix, Load load) {
-  const std::string name = member(object, key, file, prefix, Json::stringValue, "a file name").asString();
+  const std::string name =
+      member(object, key, file, prefix, Json::stringValue, "a file name").asString();
   try {
     return load((dir / name).string());
   } catch (const std::exception& e) {
@@ -339,10 +352,6 @@ Json::StreamWriterBuilder json_writer() {
   return writer;
 }
 
-std::string os_error_text(int error) {
-  return error != 0 ? std::generic_category().message(error) : std::string("write failed");
-}
-
 // `text` into `path` whole or not at all: written beside it and renamed over it, so that a full
 // disk leaves the previous file as it was instead of an empty one.
 void replace_file(const std::filesystem::path& path, const std::string& text) {
@@ -350,7 +359,8 @@ void replace_file(const std::filesystem::path& path, const std::string& text) {
   std::FILE* out = std::fopen(partial.c_str(), "w");
   if (!out) throw SessionFormatError(path.string() + ": cannot create: " + os_error_text(errno));
   errno = 0;
-  bool written = std::fwrite(text.data(), 1, text.size(), out) == text.size() && std::fflush(out) == 0;
+  bool written =
+      std::fwrite(text.data(), 1, text.size(), out) == text.size() && std::fflush(out) == 0;
   int error = errno;
   if (std::fclose(out) != 0 && written) {
     written = false;
@@ -363,11 +373,15 @@ void replace_file(const std::filesystem::path& path, const std::string& text) {
   }
   std::error_code ignored;  // the error worth reporting is the one above
   std::filesystem::remove(partial, ignored);
-  throw SessionFormatError(path.string() + ": cannot write: " +
-                           (written ? ec.message() : os_error_text(error)));
+  throw SessionFormatError(path.string() +
+                           ": cannot write: " + (written ? ec.message() : os_error_text(error)));
 }
 
 }  // namespace
+
+std::string os_error_text(int error) {
+  return error != 0 ? std::generic_category().message(error) : std::string("write failed");
+}
 
 std::string utc_now_iso8601() {
   const std::time_t now = std::time(nullptr);
@@ -392,7 +406,8 @@ std::optional<protocol::LinkState> parse_link_state(std::string_view name) {
 void write_session_info(const std::filesystem::path& dir, const SessionInfo& info) {
   write_session_json(dir, info);
   try {
-    if (info.intrinsics) vision::save_intrinsics((dir / kSessionIntrinsics).string(), *info.intrinsics);
+    if (info.intrinsics)
+      vision::save_intrinsics((dir / kSessionIntrinsics).string(), *info.intrinsics);
     replace_file(dir / kSessionCube,
                  Json::writeString(json_writer(), vision::cube_model_to_json(info.model)) + "\n");
   } catch (const SessionFormatError&) {
@@ -489,13 +504,16 @@ SessionInfo read_session_info(const std::filesystem::path& dir) {
     fail_key(file, "format", "\"cubexr-session\"");
   }
   if (read_uint(root, "version", file, "") != static_cast<uint64_t>(SessionInfo::kVersion)) {
-    fail_key(file, "version", std::to_string(SessionInfo::kVersion) + " (the version this build reads)");
+    fail_key(file, "version",
+             std::to_string(SessionInfo::kVersion) + " (the version this build reads)");
   }
   SessionInfo info;
   if (root.isMember("created_utc")) {
-    info.created_utc = member(root, "created_utc", file, "", Json::stringValue, "a string").asString();
+    info.created_utc =
+        member(root, "created_utc", file, "", Json::stringValue, "a string").asString();
   }
-  info.source = member(root, "source", file, "", Json::stringValue, "\"device\" or \"simulation\"").asString();
+  info.source = member(root, "source", file, "", Json::stringValue, "\"device\" or \"simulation\"")
+                    .asString();
   if (info.source != "device" && info.source != "simulation") {
     fail_key(file, "source", "\"device\" or \"simulation\"");
   }
@@ -508,27 +526,36 @@ SessionInfo read_session_info(const std::filesystem::path& dir) {
     info.has_device = true;
     info.device.known = true;
     info.device.id = member(d, "id", file, p, Json::stringValue, "a string").asString();
-    if (d.isMember("name")) info.device.name = member(d, "name", file, p, Json::stringValue, "a string").asString();
+    if (d.isMember("name"))
+      info.device.name = member(d, "name", file, p, Json::stringValue, "a string").asString();
     if (d.isMember("firmware")) {
-      info.device.firmware = member(d, "firmware", file, p, Json::stringValue, "a string").asString();
+      info.device.firmware =
+          member(d, "firmware", file, p, Json::stringValue, "a string").asString();
     }
-    if (d.isMember("boot_id")) info.device.boot_id = static_cast<uint32_t>(read_uint(d, "boot_id", file, p, UINT32_MAX));
-    auto u16 = [&](const char* key) { return d.isMember(key) ? static_cast<uint16_t>(read_uint(d, key, file, p, 65535)) : uint16_t{0}; };
+    if (d.isMember("boot_id"))
+      info.device.boot_id = static_cast<uint32_t>(read_uint(d, "boot_id", file, p, UINT32_MAX));
+    auto u16 = [&](const char* key) {
+      return d.isMember(key) ? static_cast<uint16_t>(read_uint(d, key, file, p, 65535))
+                             : uint16_t{0};
+    };
     info.device.hello.imu_rate_hz = u16("imu_rate_hz");
     info.device.hello.mag_rate_hz = u16("mag_rate_hz");
     info.device.hello.force_rate_hz = u16("force_rate_hz");
     info.device.hello.supply_mv = u16("supply_mv");
     if (d.isMember("divider_ohm")) {
-      info.device.hello.divider_ohm = static_cast<uint32_t>(read_uint(d, "divider_ohm", file, p, UINT32_MAX));
+      info.device.hello.divider_ohm =
+          static_cast<uint32_t>(read_uint(d, "divider_ohm", file, p, UINT32_MAX));
     }
-    if (d.isMember("known_after_imu")) info.device_after_imu = read_uint(d, "known_after_imu", file, p);
+    if (d.isMember("known_after_imu"))
+      info.device_after_imu = read_uint(d, "known_after_imu", file, p);
   }
   if (root.isMember("calibration")) {
     const Json::Value& c = member(root, "calibration", file, "", Json::objectValue, "an object");
     Json::StreamWriterBuilder writer;
     writer["precision"] = 17;
     try {
-      info.calibration = imu::parse_calibration(Json::writeString(writer, c), file + ": key 'calibration'");
+      info.calibration =
+          imu::parse_calibration(Json::writeString(writer, c), file + ": key 'calibration'");
     } catch (const std::exception& e) {
       throw SessionFormatError(e.what());
     }
@@ -537,11 +564,18 @@ SessionInfo read_session_info(const std::filesystem::path& dir) {
   if (root.isMember("camera")) {
     const Json::Value& c = member(root, "camera", file, "", Json::objectValue, "an object");
     check_keys(c, file, "camera.", {"present", "source", "frames", "intrinsics_file"});
-    if (c.isMember("present")) info.has_camera = member(c, "present", file, "camera.", Json::booleanValue, "true or false").asBool();
-    if (c.isMember("source")) info.camera_source = member(c, "source", file, "camera.", Json::stringValue, "a string").asString();
-    if (c.isMember("frames")) info.has_frames = member(c, "frames", file, "camera.", Json::booleanValue, "true or false").asBool();
+    if (c.isMember("present"))
+      info.has_camera =
+          member(c, "present", file, "camera.", Json::booleanValue, "true or false").asBool();
+    if (c.isMember("source"))
+      info.camera_source =
+          member(c, "source", file, "camera.", Json::stringValue, "a string").asString();
+    if (c.isMember("frames"))
+      info.has_frames =
+          member(c, "frames", file, "camera.", Json::booleanValue, "true or false").asBool();
     if (c.isMember("intrinsics_file")) {
-      info.intrinsics = load_named_file(c, "intrinsics_file", dir, file, "camera.", vision::load_intrinsics);
+      info.intrinsics =
+          load_named_file(c, "intrinsics_file", dir, file, "camera.", vision::load_intrinsics);
     }
   }
   if (root.isMember("cube_model_file")) {
@@ -551,9 +585,11 @@ SessionInfo read_session_info(const std::filesystem::path& dir) {
     const Json::Value& s = member(root, "simulation", file, "", Json::objectValue, "an object");
     check_keys(s, file, "simulation.", {"motion", "seed", "grip", "T_C_W"});
     SessionSimulation sim;
-    sim.motion = member(s, "motion", file, "simulation.", Json::stringValue, "a motion name").asString();
+    sim.motion =
+        member(s, "motion", file, "simulation.", Json::stringValue, "a motion name").asString();
     sim.seed = read_uint(s, "seed", file, "simulation.");
-    if (s.isMember("grip")) sim.grip = member(s, "grip", file, "simulation.", Json::stringValue, "a string").asString();
+    if (s.isMember("grip"))
+      sim.grip = member(s, "grip", file, "simulation.", Json::stringValue, "a string").asString();
     if (s.isMember("T_C_W")) sim.T_C_W = pose_from_json(s["T_C_W"], file, "simulation.T_C_W");
     info.simulation = sim;
   }
@@ -581,10 +617,12 @@ SessionInfo read_session_info(const std::filesystem::path& dir) {
     get("dropped_frames", n.dropped_frames);
   }
   if (root.isMember("duration_s")) {
-    info.duration_s = member(root, "duration_s", file, "", Json::realValue, "a number (s)").asDouble();
+    info.duration_s =
+        member(root, "duration_s", file, "", Json::realValue, "a number (s)").asDouble();
   }
   if (root.isMember("incomplete")) {
-    info.incomplete = member(root, "incomplete", file, "", Json::stringValue, "a string (why)").asString();
+    info.incomplete =
+        member(root, "incomplete", file, "", Json::stringValue, "a string (why)").asString();
   }
   return info;
 }
@@ -605,12 +643,20 @@ void append_imu_row(std::string& out, const protocol::ImuSample& s) {
   r.b(s.mag_valid).d(s.temp_c).b(s.temp_valid).b(s.saturated).end();
 }
 
-const char* force_csv_header() { return "t_s,host_ns,device_us,channel,volts,adc,after_imu"; }
+const char* force_csv_header() {
+  return "t_s,host_ns,device_us,channel,volts,adc,after_imu";
+}
 
 void append_force_row(std::string& out, const ForceRecord& f) {
   Sep r{out};
-  r.t(f.sample.host_time_ns).i(f.sample.host_time_ns).i(f.sample.device_time_us).u(f.sample.channel)
-      .d(f.sample.volts).u(f.sample.adc).u(f.after_imu).end();
+  r.t(f.sample.host_time_ns)
+      .i(f.sample.host_time_ns)
+      .i(f.sample.device_time_us)
+      .u(f.sample.channel)
+      .d(f.sample.volts)
+      .u(f.sample.adc)
+      .u(f.after_imu)
+      .end();
 }
 
 namespace {
@@ -636,7 +682,9 @@ void append_detection_row(std::string& out, const DetectionRecord& d) {
   r.b(o.tracking_mode).b(o.fell_back_to_full_frame).u(d.after_imu).end();
 }
 
-const char* link_csv_header() { return "t_s,host_ns,state,after_imu"; }
+const char* link_csv_header() {
+  return "t_s,host_ns,state,after_imu";
+}
 
 void append_link_row(std::string& out, const LinkRecord& l) {
   Sep r{out};
@@ -645,7 +693,8 @@ void append_link_row(std::string& out, const LinkRecord& l) {
 
 const char* poses_csv_header() {
   return "t_s,host_ns,sequence,state,orientation_valid,orientation_tracked,position_valid,"
-         "position_tracked,heading_from_camera,world_aligned,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,"
+         "position_tracked,heading_from_camera,world_aligned,px,py,pz,qw,qx,qy,qz,vx,vy,vz,wx,wy,"
+         "wz,"
          "position_sigma_m,orientation_sigma_rad,last_camera_exposure_ns,"
          "c_px,c_py,c_pz,c_qw,c_qx,c_qy,c_qz,squeeze,force_above_click,click,force_stale,"
          "grip_force_n,f0_n,f1_n,f2_n";
@@ -669,7 +718,8 @@ void append_pose_row(std::string& out, const PoseSnapshot& s) {
 }
 
 const char* truth_csv_header() {
-  return "t_s,host_ns,px,py,pz,qw,qx,qy,qz,c_px,c_py,c_pz,c_qw,c_qx,c_qy,c_qz,grip_force_n,f0_n,f1_n,"
+  return "t_s,host_ns,px,py,pz,qw,qx,qy,qz,c_px,c_py,c_pz,c_qw,c_qx,c_qy,c_qz,grip_force_n,f0_n,f1_"
+         "n,"
          "f2_n";
 }
 
@@ -683,11 +733,12 @@ void append_truth_row(std::string& out, const TruthRecord& t) {
 std::vector<protocol::ImuSample> read_imu_records(const std::filesystem::path& path) {
   CsvTable t(path);
   const size_t c_ns = t.column("host_ns"), c_dev = t.column("device_us");
-  const char* vec_names[9] = {"gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z", "mag_x", "mag_y", "mag_z"};
+  const char* vec_names[9] = {"gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y",
+                              "acc_z", "mag_x", "mag_y", "mag_z"};
   std::array<size_t, 9> c_vec{};
   for (size_t k = 0; k < 9; ++k) c_vec[k] = t.column(vec_names[k]);
-  const size_t c_mv = t.column("mag_valid"), c_temp = t.column("temp_c"), c_tv = t.column("temp_valid"),
-               c_sat = t.column("saturated");
+  const size_t c_mv = t.column("mag_valid"), c_temp = t.column("temp_c"),
+               c_tv = t.column("temp_valid"), c_sat = t.column("saturated");
   std::vector<protocol::ImuSample> rows;
   while (t.next()) {
     protocol::ImuSample s;
@@ -709,8 +760,9 @@ std::vector<protocol::ImuSample> read_imu_records(const std::filesystem::path& p
 
 std::vector<ForceRecord> read_force_records(const std::filesystem::path& path) {
   CsvTable t(path);
-  const size_t c_ns = t.column("host_ns"), c_dev = t.column("device_us"), c_ch = t.column("channel"),
-               c_v = t.column("volts"), c_adc = t.column("adc"), c_after = t.column("after_imu");
+  const size_t c_ns = t.column("host_ns"), c_dev = t.column("device_us"),
+               c_ch = t.column("channel"), c_v = t.column("volts"), c_adc = t.column("adc"),
+               c_after = t.column("after_imu");
   std::vector<ForceRecord> rows;
   while (t.next()) {
     ForceRecord r;
@@ -731,8 +783,9 @@ std::vector<ForceRecord> read_force_records(const std::filesystem::path& path) {
 
 std::vector<DetectionRecord> read_detection_records(const std::filesystem::path& path) {
   CsvTable t(path);
-  const size_t c_frame = t.column("frame"), c_exp = t.column("exposure_ns"), c_arr = t.column("arrival_ns"),
-               c_ok = t.column("ok"), c_hc = t.column("has_covariance"), c_tm = t.column("tracking_mode"),
+  const size_t c_frame = t.column("frame"), c_exp = t.column("exposure_ns"),
+               c_arr = t.column("arrival_ns"), c_ok = t.column("ok"),
+               c_hc = t.column("has_covariance"), c_tm = t.column("tracking_mode"),
                c_fb = t.column("full_frame_fallback"), c_after = t.column("after_imu");
   const std::array<size_t, 7> c_pose = pose_columns(t, "");
   std::array<size_t, kCovarianceTerms> c_cov{};
@@ -755,7 +808,8 @@ std::vector<DetectionRecord> read_detection_records(const std::filesystem::path&
     o.t_arrival_ns = t.integer(c_arr, "arrival_ns");
     o.ok = t.flag(c_ok, "ok");
     // The quaternion as written (not normalised: a replay must see the very numbers).
-    o.p_C_B = Eigen::Vector3d(t.number(c_pose[0], "px"), t.number(c_pose[1], "py"), t.number(c_pose[2], "pz"));
+    o.p_C_B = Eigen::Vector3d(t.number(c_pose[0], "px"), t.number(c_pose[1], "py"),
+                              t.number(c_pose[2], "pz"));
     o.q_C_B = Eigen::Quaterniond(t.number(c_pose[3], "qw"), t.number(c_pose[4], "qx"),
                                  t.number(c_pose[5], "qy"), t.number(c_pose[6], "qz"));
     o.has_covariance = t.flag(c_hc, "has_covariance");
@@ -779,13 +833,15 @@ std::vector<DetectionRecord> read_detection_records(const std::filesystem::path&
 
 std::vector<LinkRecord> read_link_records(const std::filesystem::path& path) {
   CsvTable t(path);
-  const size_t c_ns = t.column("host_ns"), c_state = t.column("state"), c_after = t.column("after_imu");
+  const size_t c_ns = t.column("host_ns"), c_state = t.column("state"),
+               c_after = t.column("after_imu");
   std::vector<LinkRecord> rows;
   while (t.next()) {
     LinkRecord r;
     r.t_ns = t.integer(c_ns, "host_ns");
     const auto state = parse_link_state(t.text(c_state));
-    if (!state) t.fail("column 'state': '" + std::string(t.text(c_state)) + "' is not a link state");
+    if (!state)
+      t.fail("column 'state': '" + std::string(t.text(c_state)) + "' is not a link state");
     r.link = *state;
     r.after_imu = t.count(c_after, "after_imu");
     rows.push_back(r);

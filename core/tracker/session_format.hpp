@@ -56,6 +56,9 @@ inline constexpr const char* kSessionFrames = "frames";
 inline constexpr const char* kSessionIntrinsics = "camera.yaml";
 inline constexpr const char* kSessionCube = "cube.json";
 
+// errno's text ("No space left on device"); 0 (a short write without one): "write failed".
+std::string os_error_text(int error);
+
 class SessionFormatError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -66,7 +69,8 @@ struct SessionSimulation {
   std::string motion;
   uint64_t seed = 0;
   std::string grip;
-  Eigen::Isometry3d T_C_W = Eigen::Isometry3d::Identity();  // the simulated camera in the motion's W
+  Eigen::Isometry3d T_C_W =
+      Eigen::Isometry3d::Identity();  // the simulated camera in the motion's W
 };
 
 struct SessionCounts {
@@ -79,8 +83,8 @@ struct SessionCounts {
 struct SessionInfo {
   static constexpr int kVersion = 1;
 
-  std::string created_utc;         // ISO 8601
-  std::string source = "device";   // "device" or "simulation"
+  std::string created_utc;        // ISO 8601
+  std::string source = "device";  // "device" or "simulation"
   // The device's Hello; `device_after_imu`: IMU samples received before the tracker knew it.
   bool has_device = false;
   protocol::DeviceInfo device;

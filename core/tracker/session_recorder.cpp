@@ -19,10 +19,6 @@ constexpr size_t kSpaceReserveBytes = 64 * 1024;
 // A CSV's rows are written once any buffer holds this much (a few times a second at 1 kHz).
 constexpr size_t kWriteBlockBytes = 1u << 15;
 
-std::string os_error_text(int error) {
-  return error != 0 ? std::generic_category().message(error) : std::string("write failed");
-}
-
 // The operating system's files, unbuffered: the recorder hands them whole blocks, and a failed
 // write must be seen (and its errno read) at once, not at a later flush.
 class OsRecordingFile final : public RecordingFile {
@@ -346,7 +342,8 @@ bool SessionRecorder::drain() {
       ++truth_file_.buffered_rows;
     }
   }
-  any = drain_into(force_q_, force_file_.buffer, force_file_.buffered_rows, append_force_row) || any;
+  any =
+      drain_into(force_q_, force_file_.buffer, force_file_.buffered_rows, append_force_row) || any;
   any = drain_into(detection_q_, detection_file_.buffer, detection_file_.buffered_rows,
                    [this](std::string& out, const DetectionRecord& d) {
                      append_detection_row(out, d);
@@ -401,7 +398,8 @@ void SessionRecorder::writer_loop() {
 
 bool SessionRecorder::write_png(const std::filesystem::path& path, const vision::Frame& frame) {
   try {
-    if (!cv::imencode(".png", frame.image, png_, {cv::IMWRITE_PNG_COMPRESSION, params_.png_compression})) {
+    if (!cv::imencode(".png", frame.image, png_,
+                      {cv::IMWRITE_PNG_COMPRESSION, params_.png_compression})) {
       return false;  // an image PNG cannot hold: this frame only
     }
   } catch (const cv::Exception&) {
@@ -521,8 +519,9 @@ const SessionInfo& SessionRecorder::finish() {
     throw SessionFormatError(error.empty() ? std::string(e.what()) : error + "; " + e.what());
   }
   if (!error.empty()) {
-    throw SessionFormatError(error + "; the recording stopped there (session.json counts what the "
-                                     "files hold)");
+    throw SessionFormatError(error +
+                             "; the recording stopped there (session.json counts what the "
+                             "files hold)");
   }
   return info_;
 }

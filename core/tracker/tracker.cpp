@@ -12,9 +12,7 @@
 
 namespace cubexr::tracker {
 
-namespace {
-int64_t to_ns(double seconds) { return static_cast<int64_t>(std::llround(seconds * 1e9)); }
-}  // namespace
+namespace {}  // namespace
 
 std::optional<Eigen::Isometry3d> Tracker::Predictor::predict_T_C_B(int64_t t_ns) const {
   PoseSnapshot snapshot;
@@ -32,10 +30,10 @@ protocol::DeviceClientParams with_lost_timeout(protocol::DeviceClientParams devi
 }  // namespace
 
 Tracker::Tracker(protocol::DeviceClientParams device, TrackerSetup setup, const Params& params)
-    : Tracker(std::make_unique<DeviceSampleSource>(
-                  with_lost_timeout(std::move(device), params.device_lost_after_s),
-                  params.stream_mode),
-              std::move(setup), params) {}
+    : Tracker(
+          std::make_unique<DeviceSampleSource>(
+              with_lost_timeout(std::move(device), params.device_lost_after_s), params.stream_mode),
+          std::move(setup), params) {}
 
 Tracker::Tracker(std::unique_ptr<SampleSource> source, TrackerSetup setup, const Params& params)
     : params_(params),
@@ -46,7 +44,9 @@ Tracker::Tracker(std::unique_ptr<SampleSource> source, TrackerSetup setup, const
   validate_and_build(setup);
 }
 
-Tracker::~Tracker() { stop(); }
+Tracker::~Tracker() {
+  stop();
+}
 
 void Tracker::validate_and_build(TrackerSetup& setup) {
   if (!source_) throw std::invalid_argument("Tracker: no sample source");
@@ -59,7 +59,8 @@ void Tracker::validate_and_build(TrackerSetup& setup) {
   require(params_.predict_horizon_s >= 0.0, "predict_horizon_s must be >= 0");
   const bool opener = static_cast<bool>(setup.camera_opener.open);
   if (static_cast<int>(setup.frames != nullptr) + static_cast<int>(opener) +
-          static_cast<int>(setup.camera != nullptr) > 1) {
+          static_cast<int>(setup.camera != nullptr) >
+      1) {
     throw std::invalid_argument(
         "Tracker: give one of frames, a camera opener or a camera input, not several");
   }
@@ -115,7 +116,9 @@ PoseSnapshot Tracker::latest() const {
   return snapshot;
 }
 
-bool Tracker::latest(PoseSnapshot& last_good) const { return snapshot_.try_read(last_good); }
+bool Tracker::latest(PoseSnapshot& last_good) const {
+  return snapshot_.try_read(last_good);
+}
 
 PoseSnapshot Tracker::predict(int64_t t_ns) const {
   return tracker::predict(latest(), t_ns, params_.predict_horizon_s);
@@ -174,13 +177,13 @@ void Tracker::camera_loop() {
 // ---- fusion thread ----
 
 void Tracker::fusion_loop() {
-  const auto poll = std::chrono::nanoseconds(to_ns(params_.poll_period_s));
+  const auto poll = std::chrono::nanoseconds(protocol::seconds_to_ns(params_.poll_period_s));
   protocol::ImuSample imu;
   protocol::ForceSample force;
   CameraObservation observation;
   while (!stop_requested_.load(std::memory_order_acquire)) {
     if (!device_resolved_ && protocol::host_now_ns() >= next_device_check_ns_) {
-      next_device_check_ns_ = protocol::host_now_ns() + to_ns(0.05);
+      next_device_check_ns_ = protocol::host_now_ns() + protocol::seconds_to_ns(0.05);
       resolve_device();
     }
     bool changed = false;
@@ -236,6 +239,8 @@ void Tracker::publish(protocol::LinkState link) {
   last_link_ = link;
 }
 
-void Tracker::publish_stats() { stats_.write(core_->stats()); }
+void Tracker::publish_stats() {
+  stats_.write(core_->stats());
+}
 
 }  // namespace cubexr::tracker

@@ -11,6 +11,7 @@
 #include "core/force/force_calibration_file.hpp"
 #include "core/force/fsr_divider.hpp"
 #include "core/protocol/core_log.hpp"
+#include "core/protocol/host_clock.hpp"
 
 namespace cubexr::tracker {
 
@@ -20,8 +21,6 @@ bool link_gone(protocol::LinkState link) {
   return link == protocol::LinkState::kLost || link == protocol::LinkState::kStopped ||
          link == protocol::LinkState::kTerminated || link == protocol::LinkState::kRejected;
 }
-
-int64_t to_ns(double seconds) { return static_cast<int64_t>(std::llround(seconds * 1e9)); }
 
 // The rotation about W's z that takes `q_E_B`'s heading onto `q_W_B`'s (both z-up frames).
 std::optional<Eigen::Quaterniond> yaw_offset(const Eigen::Quaterniond& q_W_B,
@@ -78,7 +77,7 @@ void TrackerCore::set_device(const protocol::DeviceInfo& info) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) {
       core_log().info("tracker: no calibration file for device {} ({}): samples used as delivered",
-                   info.id, path.string());
+                      info.id, path.string());
       return;
     }
     apply_calibration(imu::load_calibration(path), path.string());
@@ -88,9 +87,11 @@ void TrackerCore::set_device(const protocol::DeviceInfo& info) {
   }
 }
 
-void TrackerCore::apply_calibration(const imu::ImuCalibration& calibration, const std::string& source) {
+void TrackerCore::apply_calibration(const imu::ImuCalibration& calibration,
+                                    const std::string& source) {
   try {
-    const force::ForceCalibration force_calibration = force::force_calibration_of(calibration, source);
+    const force::ForceCalibration force_calibration =
+        force::force_calibration_of(calibration, source);
     for (int c = 0; c < force::kForceChannels; ++c) {
       const auto& channel = force_calibration.channels[static_cast<size_t>(c)];
       if (channel) grip_.set_calibration(c, channel->params);
@@ -137,7 +138,8 @@ void TrackerCore::add_imu(protocol::ImuSample sample) {
   f.gyr_rad_s = gyr;
   f.acc_m_s2 = acc;
   f.has_mag = sample.mag_valid;
-  if (sample.mag_valid) f.mag_uT = Eigen::Vector3d(sample.mag_uT[0], sample.mag_uT[1], sample.mag_uT[2]);
+  if (sample.mag_valid)
+    f.mag_uT = Eigen::Vector3d(sample.mag_uT[0], sample.mag_uT[1], sample.mag_uT[2]);
   fusion_->add_imu(f);
   acceleration_.add(sample.host_time_ns, gyr, acc);
   if (!have_imu_ || sample.host_time_ns > last_imu_ns_) last_imu_ns_ = sample.host_time_ns;
@@ -162,9 +164,10 @@ void TrackerCore::update_rest_gyro_bias(int64_t t_ns) {
   // Means are kept every kBiasCandidatePeriod; the one committed is the newest at least
   // rest_gyro_bias_delay_s old, so a slow start of motion that the detector has not yet seen
   // (its mean is the rate low-passed over 0.2 s) never becomes the bias.
-  const int64_t period_ns = to_ns(kBiasCandidatePeriodS);
-  if (bias_candidates_ == 0 || t_ns - bias_candidate_t_[(bias_candidate_head_ + bias_candidates_ - 1) %
-                                                          kBiasCandidates] >= period_ns) {
+  const int64_t period_ns = protocol::seconds_to_ns(kBiasCandidatePeriodS);
+  if (bias_candidates_ == 0 ||
+      t_ns - bias_candidate_t_[(bias_candidate_head_ + bias_candidates_ - 1) % kBiasCandidates] >=
+          period_ns) {
     if (bias_candidates_ == kBiasCandidates) {
       bias_candidate_head_ = (bias_candidate_head_ + 1) % kBiasCandidates;
       --bias_candidates_;
@@ -174,7 +177,7 @@ void TrackerCore::update_rest_gyro_bias(int64_t t_ns) {
     bias_candidate_[slot] = rest_.gyr_mean_rad_s();
     ++bias_candidates_;
   }
-  const int64_t delay_ns = to_ns(params_.rest_gyro_bias_delay_s);
+  const int64_t delay_ns = protocol::seconds_to_ns(params_.rest_gyro_bias_delay_s);
   while (bias_candidates_ > 0 && t_ns - bias_candidate_t_[bias_candidate_head_] >= delay_ns) {
     rest_gyro_bias_ = bias_candidate_[bias_candidate_head_];
     bias_candidate_head_ = (bias_candidate_head_ + 1) % kBiasCandidates;
@@ -237,7 +240,7 @@ void TrackerCore::offer_to_alignment(const CameraObservation& observation) {
     stats_.world_aligned = true;
     const Eigen::Vector3d up = alignment_.up_C();
     core_log().info("tracker: world aligned from {} frames at rest (up in C: {:.4f} {:.4f} {:.4f})",
-                 alignment_.frames(), up.x(), up.y(), up.z());
+                    alignment_.frames(), up.x(), up.y(), up.z());
   }
 }
 
@@ -285,7 +288,8 @@ PoseSnapshot TrackerCore::snapshot(protocol::LinkState link) {
       s.set_a_W_B(acceleration_.linear_acceleration_W(fused.q_W_M));
       s.set_alpha_B(acceleration_.angular_acceleration_B());
       s.acceleration_persistence_s = params_.extrapolation.acceleration_persistence_s;
-      s.angular_acceleration_persistence_s = params_.extrapolation.angular_acceleration_persistence_s;
+      s.angular_acceleration_persistence_s =
+          params_.extrapolation.angular_acceleration_persistence_s;
     }
     s.position_sigma_m = fused.position_sigma_m;
     s.orientation_sigma_rad = fused.orientation_sigma_rad;
@@ -317,7 +321,8 @@ PoseSnapshot TrackerCore::snapshot(protocol::LinkState link) {
   }
   if (link_gone(link)) state = TrackingState::kLost;
   s.state = state;
-  const bool orientation = streaming && have_imu_ && attitude_updates_ > 0 && state != TrackingState::kLost;
+  const bool orientation =
+      streaming && have_imu_ && attitude_updates_ > 0 && state != TrackingState::kLost;
   s.orientation_valid = orientation;
   s.orientation_tracked = orientation;
   s.position_valid = state == TrackingState::kTracking || state == TrackingState::kInertialOnly;

@@ -15,7 +15,6 @@ namespace cubexr::vision {
 namespace {
 
 constexpr int kCells = 8;  // 36h11's black border square: 1 + 6 data + 1 cells
-constexpr double kUnrefinedCornerSigmaPx = 0.5;
 
 }  // namespace
 
@@ -66,7 +65,8 @@ AprilTagMarkerDetector::~AprilTagMarkerDetector() = default;
 void AprilTagMarkerDetector::detect_in(const cv::Mat& gray, const cv::Rect& region,
                                        std::vector<MarkerObservation>& out) {
   // libapriltag crashes on images only a few (decimated) pixels high; no tag fits there anyway.
-  const double min_side = std::max({16.0, params_.min_marker_px, 4.0 * impl_->detector->quad_decimate});
+  const double min_side =
+      std::max({16.0, params_.min_marker_px, 4.0 * impl_->detector->quad_decimate});
   if (region.width < min_side || region.height < min_side) return;
   // libapriltag reads the pixels in place (it does not write them).
   const cv::Mat view = gray(region);

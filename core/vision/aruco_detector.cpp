@@ -14,8 +14,6 @@
 namespace cubexr::vision {
 namespace {
 
-// Corners that could not be edge-refined keep the library's estimate (0.1-0.7 px inward).
-constexpr double kUnrefinedCornerSigmaPx = 0.5;
 // A clipped region smaller than this is not searched: detectMarkers' thresholds need room.
 constexpr int kMinRegionPx = 8;
 

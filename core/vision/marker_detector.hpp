@@ -15,6 +15,10 @@
 
 namespace cubexr::vision {
 
+// The sigma of corners that could not be edge-refined: they keep the library's estimate
+// (0.1-0.7 px inward).
+inline constexpr double kUnrefinedCornerSigmaPx = 0.5;
+
 struct MarkerObservation {
   int id = -1;
   // Distorted image pixels, OpenCV's pixel convention (centre of the top-left pixel = (0, 0)),
