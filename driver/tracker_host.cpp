@@ -175,7 +175,12 @@ std::unique_ptr<tracker::Tracker> make_tracker(const LayerConfig& config) {
     };
     setup.intrinsics = config.intrinsics;
   }
-  return std::make_unique<tracker::Tracker>(config.device, std::move(setup), config.tracker);
+  tracker::TrackerParams params = config.tracker;
+  // A manual exposure is what the detector's blur model smears the motion over.
+  if (config.camera_options.exposure_ms > 0.0) {
+    params.camera.exposure_s = config.camera_options.exposure_ms * 1e-3;
+  }
+  return std::make_unique<tracker::Tracker>(config.device, std::move(setup), params);
 }
 
 }  // namespace cubexr::driver

@@ -66,6 +66,14 @@ DetectorCameraInput::DetectorCameraInput(FrameSourceOpener opener, vision::CubeM
   status_.state = CameraInputState::kOpening;
 }
 
+vision::ExposureMotion exposure_motion(const CameraPrediction& prediction, double exposure_s) {
+  vision::ExposureMotion motion;
+  motion.exposure_s = exposure_s;
+  motion.v_C_m_s = prediction.v_C_m_s;
+  motion.w_C_rad_s = prediction.w_C_rad_s;
+  return motion;
+}
+
 bool DetectorCameraInput::next(const PosePredictor& predictor, CameraObservation& out) {
   while (ensure_open()) {
     if (source_->read(frame_)) {
@@ -73,8 +81,16 @@ bool DetectorCameraInput::next(const PosePredictor& predictor, CameraObservation
       frame_.index += index_offset_;
       next_index_ = frame_.index + 1;
       std::optional<Eigen::Isometry3d> predicted;
-      if (params_.use_prediction) predicted = predictor.predict_T_C_B(frame_.t_host_ns);
-      const vision::CubeDetection& detection = detector_.detect(frame_.image, predicted);
+      std::optional<vision::ExposureMotion> motion;
+      if (params_.use_prediction) {
+        if (const std::optional<CameraPrediction> p =
+                predictor.predict_in_camera(frame_.t_host_ns)) {
+          predicted = p->T_C_B;
+          if (params_.exposure_s > 0.0) motion = exposure_motion(*p, params_.exposure_s);
+        }
+      }
+      const vision::CubeDetection& detection =
+          detector_.detect(frame_.image, predicted, std::nullopt, motion);
       out.t_exposure_ns = frame_.t_host_ns;
       out.t_arrival_ns = protocol::host_now_ns();
       out.frame_index = frame_.index;
@@ -258,7 +274,9 @@ bool InjectedCameraInput::next(const PosePredictor& predictor, CameraObservation
     queue_.pop_front();
   }
   // Outside the lock: the predictor reads the tracker's snapshot slot.
-  const std::optional<Eigen::Isometry3d> prediction = predictor.predict_T_C_B(out.t_exposure_ns);
+  const std::optional<CameraPrediction> predicted = predictor.predict_in_camera(out.t_exposure_ns);
+  const std::optional<Eigen::Isometry3d> prediction =
+      predicted ? std::optional<Eigen::Isometry3d>(predicted->T_C_B) : std::nullopt;
   std::lock_guard lock(mutex_);
   last_prediction_ = prediction;
   if (prediction) ++predictions_;

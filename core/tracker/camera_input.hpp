@@ -16,6 +16,7 @@
 #include <optional>
 #include <string>
 
+#include "core/tracker/pose_snapshot.hpp"
 #include "core/vision/cube_detector.hpp"
 #include "core/vision/frame_source.hpp"
 
@@ -41,12 +42,15 @@ struct CameraObservation {
 // times and the frame index are the caller's.
 void set_measurement(const vision::CubeDetection& detection, CameraObservation& out);
 
+// The detector's motion over an exposure of `exposure_s` from the tracker's prediction.
+vision::ExposureMotion exposure_motion(const CameraPrediction& prediction, double exposure_s);
+
 // The tracker's prediction of the cube in C at a frame's exposure time (nullopt while the
 // position is not valid or the world not aligned). Called from the camera thread; lock-free.
 class PosePredictor {
  public:
   virtual ~PosePredictor() = default;
-  virtual std::optional<Eigen::Isometry3d> predict_T_C_B(int64_t t_ns) const = 0;
+  virtual std::optional<CameraPrediction> predict_in_camera(int64_t t_ns) const = 0;
 };
 
 // Sees every frame a DetectorCameraInput measured, with its detection (the studio draws them).
@@ -113,6 +117,11 @@ class DetectorCameraInput final : public CameraInput {
     vision::CubeDetectorParams detector;
     // Pass the tracker's prediction to the detector (tracking mode: predicted regions first).
     bool use_prediction = true;
+    // The exposure time the detector's blur model smears the predicted motion over (seconds;
+    // 0: no blur model). The host gives the camera's manual exposure when one is configured;
+    // under automatic exposure the camera does not say, and 10 ms is a webcam's in a lit room
+    // (a cube at 1 m/s smears 18 px at 0.5 m, f = 900 px).
+    double exposure_s = 0.010;
     // Not owned; must outlive the input. nullptr: nobody watches.
     DetectionObserver* observer = nullptr;
     // A live camera's reopen backoff (retry_delay_s). 1.5 s at most: a camera whose frames are

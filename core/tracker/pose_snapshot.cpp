@@ -30,16 +30,27 @@ Eigen::Isometry3d PoseSnapshot::T_W_B() const {
 
 Eigen::Isometry3d PoseSnapshot::T_C_W() const {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = Eigen::Quaterniond(q_C_W[0], q_C_W[1], q_C_W[2], q_C_W[3]).normalized().toRotationMatrix();
+  t.linear() =
+      Eigen::Quaterniond(q_C_W[0], q_C_W[1], q_C_W[2], q_C_W[3]).normalized().toRotationMatrix();
   t.translation() = Eigen::Vector3d(p_C_W[0], p_C_W[1], p_C_W[2]);
   return t;
 }
 
-void PoseSnapshot::set_q_W_B(const Eigen::Quaterniond& q) { q_W_B = {q.w(), q.x(), q.y(), q.z()}; }
-void PoseSnapshot::set_p_W_B(const Eigen::Vector3d& p) { p_W_B = {p.x(), p.y(), p.z()}; }
-void PoseSnapshot::set_v_W_B(const Eigen::Vector3d& v) { v_W_B = {v.x(), v.y(), v.z()}; }
-void PoseSnapshot::set_w_B(const Eigen::Vector3d& w) { w_B = {w.x(), w.y(), w.z()}; }
-void PoseSnapshot::set_a_W_B(const Eigen::Vector3d& a) { a_W_B = {a.x(), a.y(), a.z()}; }
+void PoseSnapshot::set_q_W_B(const Eigen::Quaterniond& q) {
+  q_W_B = {q.w(), q.x(), q.y(), q.z()};
+}
+void PoseSnapshot::set_p_W_B(const Eigen::Vector3d& p) {
+  p_W_B = {p.x(), p.y(), p.z()};
+}
+void PoseSnapshot::set_v_W_B(const Eigen::Vector3d& v) {
+  v_W_B = {v.x(), v.y(), v.z()};
+}
+void PoseSnapshot::set_w_B(const Eigen::Vector3d& w) {
+  w_B = {w.x(), w.y(), w.z()};
+}
+void PoseSnapshot::set_a_W_B(const Eigen::Vector3d& a) {
+  a_W_B = {a.x(), a.y(), a.z()};
+}
 void PoseSnapshot::set_alpha_B(const Eigen::Vector3d& alpha) {
   alpha_B = {alpha.x(), alpha.y(), alpha.z()};
 }
@@ -76,13 +87,25 @@ PoseSnapshot predict(const PoseSnapshot& snapshot, int64_t t_ns, double max_hori
   return out;
 }
 
-std::optional<Eigen::Isometry3d> predict_T_C_B(const PoseSnapshot& snapshot, int64_t t_ns,
-                                               double max_horizon_s) {
+std::optional<CameraPrediction> predict_in_camera(const PoseSnapshot& snapshot, int64_t t_ns,
+                                                  double max_horizon_s) {
   if (!snapshot.world_aligned || !snapshot.position_valid || !snapshot.orientation_valid) {
     return std::nullopt;
   }
   const PoseSnapshot at = predict(snapshot, t_ns, max_horizon_s);
-  return Eigen::Isometry3d(at.T_C_W() * at.T_W_B());
+  CameraPrediction out;
+  const Eigen::Isometry3d T_C_W = at.T_C_W();
+  out.T_C_B = T_C_W * at.T_W_B();
+  out.v_C_m_s = T_C_W.linear() * at.v_W_B_vec();
+  out.w_C_rad_s = out.T_C_B.linear() * at.w_B_vec();
+  return out;
+}
+
+std::optional<Eigen::Isometry3d> predict_T_C_B(const PoseSnapshot& snapshot, int64_t t_ns,
+                                               double max_horizon_s) {
+  const std::optional<CameraPrediction> p = predict_in_camera(snapshot, t_ns, max_horizon_s);
+  if (!p) return std::nullopt;
+  return p->T_C_B;
 }
 
 }  // namespace cubexr::tracker

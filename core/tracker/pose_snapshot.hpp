@@ -56,8 +56,8 @@ struct PoseSnapshot {
   std::array<double, 3> w_B{0.0, 0.0, 0.0};    // rad/s, in B
   // The accelerations, for the prediction (motion_extrapolation.hpp): they fade with these
   // persistence times; 0 (or zero accelerations) predicts at constant velocity.
-  std::array<double, 3> a_W_B{0.0, 0.0, 0.0};      // m/s², in W
-  std::array<double, 3> alpha_B{0.0, 0.0, 0.0};    // rad/s², in B
+  std::array<double, 3> a_W_B{0.0, 0.0, 0.0};    // m/s², in W
+  std::array<double, 3> alpha_B{0.0, 0.0, 0.0};  // rad/s², in B
   double acceleration_persistence_s = 0.0;
   double angular_acceleration_persistence_s = 0.0;
   // 1-sigma, largest axis (0 when the source has no covariance: the IMU-only orientation).
@@ -118,8 +118,20 @@ inline Eigen::Quaterniond heading_about_z(const Eigen::Quaterniond& q_W_B) {
 // is not valid.
 PoseSnapshot predict(const PoseSnapshot& snapshot, int64_t t_ns, double max_horizon_s = 0.1);
 
-// The cube in the camera frame at t_ns (predict, then T_C_W T_W_B): the detector's tracking
-// prior. nullopt while the world is not aligned or the pose not valid.
+// The cube in the camera frame at a frame's exposure time, and how it moves there: the
+// detector's tracking prior and the motion its blur model smears the edges with
+// (vision::ExposureMotion: R(t) = exp([w_C t]) R_C_B, p(t) = p_C_B + v_C t).
+struct CameraPrediction {
+  Eigen::Isometry3d T_C_B = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d v_C_m_s = Eigen::Vector3d::Zero();    // B's origin, in C
+  Eigen::Vector3d w_C_rad_s = Eigen::Vector3d::Zero();  // body rate, in C
+};
+
+// predict() to t_ns, then T_C_B = T_C_W T_W_B, v_C = R_C_W v_W, w_C = R_C_B w_B. nullopt while
+// the world is not aligned or the pose not valid.
+std::optional<CameraPrediction> predict_in_camera(const PoseSnapshot& snapshot, int64_t t_ns,
+                                                  double max_horizon_s = 0.1);
+// Its pose only.
 std::optional<Eigen::Isometry3d> predict_T_C_B(const PoseSnapshot& snapshot, int64_t t_ns,
                                                double max_horizon_s = 0.1);
 

@@ -1,10 +1,9 @@
 #include "core/tracker/session_replay.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <cinttypes>
 #include <cstdio>
 #include <memory>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/tracker/tracker_core.hpp"
 #include "core/vision/cube_detector.hpp"
@@ -32,8 +31,14 @@ class Redetector {
     image_ = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
     if (image_.empty()) throw SessionFormatError(path.string() + ": not a readable image");
     std::optional<Eigen::Isometry3d> prior;
-    if (params_.use_prediction) prior = predict_T_C_B(latest, observation.t_exposure_ns, horizon_s);
-    set_measurement(detector_.detect(image_, prior), observation);
+    std::optional<vision::ExposureMotion> motion;
+    if (params_.use_prediction) {
+      if (const auto p = predict_in_camera(latest, observation.t_exposure_ns, horizon_s)) {
+        prior = p->T_C_B;
+        if (params_.exposure_s > 0.0) motion = exposure_motion(*p, params_.exposure_s);
+      }
+    }
+    set_measurement(detector_.detect(image_, prior, std::nullopt, motion), observation);
     return true;
   }
 
@@ -52,8 +57,9 @@ void compare_with_count(const std::filesystem::path& file, size_t rows, const ch
                               ? "the file is shorter than recorded (cut after the recording?); "
                                 "the replay covers the rows it has"
                               : "session.json was not rewritten at the end of the recording";
-  warnings.push_back(file.string() + ": " + std::to_string(rows) + " rows, but session.json has counts." +
-                     key + " " + std::to_string(counted) + ": " + why);
+  warnings.push_back(file.string() + ": " + std::to_string(rows) +
+                     " rows, but session.json has counts." + key + " " + std::to_string(counted) +
+                     ": " + why);
 }
 
 // --redetect needs the saved frames: an error naming what is missing.
@@ -70,7 +76,8 @@ void check_redetect_inputs(const std::filesystem::path& dir, const SessionInfo& 
                              "session.json's camera.frames says they were saved)");
   }
   if (!info.intrinsics) {
-    throw SessionFormatError((dir / kSessionJson).string() + ": no camera intrinsics (camera.intrinsics_file)");
+    throw SessionFormatError((dir / kSessionJson).string() +
+                             ": no camera intrinsics (camera.intrinsics_file)");
   }
 }
 
@@ -103,11 +110,12 @@ ReplayResult replay_session(const std::filesystem::path& dir, const ReplayOption
     redetector = std::make_unique<Redetector>(dir, info, options.camera);
   }
   if (!info.incomplete.empty()) {
-    result.warnings.push_back((dir / kSessionJson).string() + ": the recording is incomplete: " +
-                              info.incomplete);
+    result.warnings.push_back((dir / kSessionJson).string() +
+                              ": the recording is incomplete: " + info.incomplete);
   }
   compare_with_count(dir / kSessionImu, imu.size(), "imu", info.counts.imu, result.warnings);
-  compare_with_count(dir / kSessionForce, force.size(), "force", info.counts.force, result.warnings);
+  compare_with_count(dir / kSessionForce, force.size(), "force", info.counts.force,
+                     result.warnings);
   compare_with_count(dir / kSessionDetections, detections.size(), "detections",
                      info.counts.detections, result.warnings);
   compare_with_count(dir / kSessionLink, links.size(), "link", info.counts.link, result.warnings);
@@ -119,7 +127,8 @@ ReplayResult replay_session(const std::filesystem::path& dir, const ReplayOption
 
   // The link as the live tracker last saw it: idle until the first recorded change; a session
   // without link records streamed throughout.
-  protocol::LinkState link = links.empty() ? protocol::LinkState::kStreaming : protocol::LinkState::kIdle;
+  protocol::LinkState link =
+      links.empty() ? protocol::LinkState::kStreaming : protocol::LinkState::kIdle;
   size_t next_force = 0, next_detection = 0, next_link = 0;
   bool device_set = false;
   PoseSnapshot latest;
@@ -163,10 +172,10 @@ ReplayResult replay_session(const std::filesystem::path& dir, const ReplayOption
   result.imu_samples = imu.size();
   result.stats = core.stats();
   if (result.frames_missing > 0) {
-    result.warnings.push_back((dir / kSessionFrames).string() + ": " +
-                              std::to_string(result.frames_missing) + " of " +
-                              std::to_string(result.detections) +
-                              " detections have no saved frame (their recorded measurement is used)");
+    result.warnings.push_back(
+        (dir / kSessionFrames).string() + ": " + std::to_string(result.frames_missing) + " of " +
+        std::to_string(result.detections) +
+        " detections have no saved frame (their recorded measurement is used)");
   }
   return result;
 }

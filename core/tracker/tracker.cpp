@@ -12,12 +12,10 @@
 
 namespace cubexr::tracker {
 
-namespace {}  // namespace
-
-std::optional<Eigen::Isometry3d> Tracker::Predictor::predict_T_C_B(int64_t t_ns) const {
+std::optional<CameraPrediction> Tracker::Predictor::predict_in_camera(int64_t t_ns) const {
   PoseSnapshot snapshot;
   if (!tracker_.snapshot_.try_read(snapshot)) return std::nullopt;
-  return tracker::predict_T_C_B(snapshot, t_ns, tracker_.params_.predict_horizon_s);
+  return tracker::predict_in_camera(snapshot, t_ns, tracker_.params_.predict_horizon_s);
 }
 
 namespace {

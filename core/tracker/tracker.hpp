@@ -124,7 +124,7 @@ class Tracker {
   class Predictor final : public PosePredictor {
    public:
     explicit Predictor(const Tracker& tracker) : tracker_(tracker) {}
-    std::optional<Eigen::Isometry3d> predict_T_C_B(int64_t t_ns) const override;
+    std::optional<CameraPrediction> predict_in_camera(int64_t t_ns) const override;
 
    private:
     const Tracker& tracker_;

@@ -94,7 +94,7 @@ class ScriptedOpener {
 
 class NoPrediction final : public PosePredictor {
  public:
-  std::optional<Eigen::Isometry3d> predict_T_C_B(int64_t) const override { return std::nullopt; }
+  std::optional<CameraPrediction> predict_in_camera(int64_t) const override { return std::nullopt; }
 };
 
 // The core log into a string, for the messages the user reads.
